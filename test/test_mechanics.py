@@ -1,0 +1,216 @@
+import math
+
+import numpy as np
+import pytest
+
+from uav_manip_planner import mechanics as mc
+from uav_manip_planner.contacts import ContactDetector
+from uav_manip_planner.qp import QPSolver
+from uav_manip_planner.scenario import load_scenario
+
+rng = np.random.default_rng(3)
+
+
+def cross(p, f):
+    return p[0] * f[1] - p[1] * f[0]
+
+
+def test_contact_map_is_force_and_moment_at_the_point():
+    for _ in range(20):
+        p = rng.normal(size=2)
+        n = rng.normal(size=2)
+        n /= np.linalg.norm(n)
+        lam = rng.normal(size=2)
+        f_body = mc.contact_rotation(n) @ lam
+        expected = np.array([f_body[0], f_body[1], cross(p, f_body)])
+        assert np.allclose(mc.contact_map(p, n) @ lam, expected)
+        # (3.11): the contact frame's y axis is the normal, right-handed
+        R = mc.contact_rotation(n)
+        assert np.allclose(R[:, 1], n) and np.isclose(np.linalg.det(R), 1.0)
+
+
+def test_grasp_map_transpose_gives_contact_velocities_3_14():
+    p, n = np.array([0.5, -0.5]), np.array([0.0, 1.0])
+    G = mc.grasp_map([type("C", (), {"point": p, "normal": n})()])
+    v_b = np.array([0.2, 0.1, 0.4])
+    v_point = v_b[:2] + v_b[2] * np.array([-p[1], p[0]])  # v + omega x p, body frame
+    assert np.allclose(G.T @ v_b, mc.contact_rotation(n).T @ v_point)
+
+
+@pytest.fixture(scope="module")
+def surface():
+    sc = load_scenario("square_on_surface", "1")
+    return sc, mc.Mechanics(sc)
+
+
+def test_resting_square_has_its_two_bottom_corners_as_contacts(surface):
+    sc, m = surface
+    st = m.state(sc.start)
+    pts = sorted(c.point.tolist() for c in st.env)
+    assert np.allclose(pts, [[-0.5, -0.5], [0.5, -0.5]])
+    assert all(np.allclose(c.normal, [0, 1]) and c.mu == pytest.approx(0.5) for c in st.env)
+    assert st.max_depth == pytest.approx(0.0, abs=1e-9)
+    sunk = m.state(sc.start - [0, 0.03, 0])
+    assert sunk.max_depth == pytest.approx(0.03, abs=1e-6)
+    assert m.state(sc.start + [0, 0.5, 0]).env == []
+
+
+def test_abutting_zones_make_no_side_contact():
+    sc = load_scenario("slide_square_on_rugged_surface", "1")
+    det = ContactDetector(sc)
+    cs = det.detect([2.5, 0.5, 0.0])  # left corner exactly on the blue/red seam
+    assert all(np.allclose(c.normal, [0, 1]) for c in cs.contacts)
+    assert {round(c.mu, 3) for c in det.detect([3.0, 0.5, 0.0]).contacts} == {0.8}
+
+
+def residual(st, lam):
+    return st.G @ lam + st.F_e
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.2, -0.35])
+def test_every_solved_mode_satisfies_its_constraints(surface, theta):
+    sc, m = surface
+    q = np.array([1.0, 0.5, theta])
+    if theta:
+        q[1] = 0.5 * (math.cos(theta) + math.sin(abs(theta)))  # resting on one corner
+    st = m.state(q)
+    solved = 0
+    for modes in m.modes(st):
+        lam = m.solve_forces(st, modes)
+        if lam is None:
+            continue
+        solved += 1
+        assert np.linalg.norm(residual(st, lam)) < 1e-6, modes
+        for i, (c, mode) in enumerate(zip(st.contacts, modes)):
+            lx, ly = lam[2 * i:2 * i + 2]
+            if mode in ("separate", "loose"):
+                assert abs(lx) < 1e-6 and abs(ly) < 1e-6
+            elif mode == "fixed":
+                assert ly >= mc.FORCE_MARGIN - 1e-6 and abs(lx) <= c.mu * ly + 1e-6
+            elif mode == "right-slide":
+                assert ly > 0 and lx == pytest.approx(-c.mu * ly, abs=1e-6)
+            elif mode == "left-slide":
+                assert ly > 0 and lx == pytest.approx(c.mu * ly, abs=1e-6)
+            elif mode == "strained":
+                assert ly <= -mc.FORCE_MARGIN + 1e-6
+    assert solved > 0
+
+
+def test_force_qp_is_least_norm(surface):
+    sc, m = surface
+    st = m.state(sc.start)
+    modes = ("separate", "separate", "strained", "strained")
+    lam = m.solve_forces(st, modes)
+    # lifted by two cables: each carries half the weight, straight up
+    assert np.allclose(lam[4:], [0, -4.905, 0, -4.905], atol=1e-6)
+
+
+def test_single_cable_cannot_hold_a_turned_square_in_the_air():
+    sc = load_scenario("square_with_single_drone", "4")
+    m = mc.Mechanics(sc)
+    assert m.solve_forces(m.state([1.0, 2.0, 0.0]), ("strained",)) is not None
+    assert m.solve_forces(m.state([1.0, 2.0, 0.05]), ("strained",)) is None
+
+
+def test_velocity_qp_modes(surface):
+    sc, m = surface
+    st = m.state(sc.start)
+    v_d = np.array([1.0, 0.3, 0.4])
+    v = m.solve_velocity(st, ("fixed", "fixed"), v_d)
+    assert np.allclose(v, 0, atol=1e-8)
+    v = m.solve_velocity(st, ("right-slide", "right-slide"), v_d)
+    assert v[0] >= mc.VELOCITY_MARGIN - 1e-9 and abs(v[1]) < 1e-8 and abs(v[2]) < 1e-8
+    assert m.solve_velocity(st, ("left-slide", "left-slide"), v_d)[0] <= -mc.VELOCITY_MARGIN + 1e-9
+    v = m.solve_velocity(st, ("separate", "separate"), v_d)
+    vc = st.G[:, :4].T @ v
+    assert vc[1] >= mc.VELOCITY_MARGIN - 1e-9 and vc[3] >= mc.VELOCITY_MARGIN - 1e-9
+    # pivot about the right corner: that corner does not move
+    v = m.solve_velocity(st, ("separate", "fixed"), np.array([0.2, 0.0, -0.5]))
+    assert np.allclose((st.G[:, 2:4].T @ v), 0, atol=1e-8) and v[2] < 0
+    # contradictory modes: left corner slides right while the right one slides left
+    assert m.solve_velocity(st, ("right-slide", "left-slide"), v_d) is None
+
+
+def test_no_separate_on_a_flat_face_forbids_rotation(surface):
+    """Why 2-on-surface is 'the object never leaves the surface' (docs/decisions.md)."""
+    sc, m = surface
+    st = m.state(sc.start)
+    for modes in m.modes(st, env_modes=("fixed", "right-slide", "left-slide")):
+        v = m.solve_velocity(st, modes[:2], np.array([0.3, 0.0, -1.0]))
+        if v is not None:
+            assert abs(v[2]) < 1e-8
+
+
+def test_inverse_configuration_and_thrust(surface):
+    sc, m = surface
+    st = m.state(sc.start)
+    modes = ("right-slide", "right-slide", "strained", "strained")
+    lam = m.solve_forces(st, modes)
+    ds = m.drones(st, modes, lam)
+    assert ds.valid
+    for j, d in enumerate(sc.drones):
+        p = sc.start[:2] + d.attachment
+        assert np.linalg.norm(ds.positions[j] - p) == pytest.approx(d.cable_length)  # (3.16)
+        f = ds.cable_forces[j]
+        assert np.allclose((ds.positions[j] - p) / d.cable_length, f / np.linalg.norm(f))
+        assert np.allclose(ds.thrusts[j], f + [0, d.mass * sc.gravity])  # (3.15)
+    loose = ("separate", "separate", "strained", "loose")
+    lam = m.solve_forces(st, loose)
+    assert lam is None  # one cable at a corner cannot lift the square alone
+
+
+def test_limits_are_enforced():
+    sc = load_scenario("square_with_single_drone", "4")
+    m = mc.Mechanics(sc)
+    st = m.state(sc.start)
+    lam = m.solve_forces(st, ("strained",))
+    assert m.drones(st, ("strained",), lam).valid
+    sc.drones[0].max_thrust = 10.0  # weight 9.81 + drone 4.905 N
+    assert "thrust" in m.drones(st, ("strained",), lam).reason
+    sc.drones[0].max_thrust = 20.0
+    # dragging on the table needs a tilted thrust; forbid tilt
+    sc2 = load_scenario("square_with_single_drone", "1")
+    m2 = mc.Mechanics(sc2)
+    st2 = m2.state(sc2.start)
+    # with mu = 0.5 a pull at the top tips the square: N_left = 0, so drag on the right corner
+    assert m2.solve_forces(st2, ("right-slide", "right-slide", "strained")) is None
+    modes = ("separate", "right-slide", "strained")
+    lam2 = m2.solve_forces(st2, modes)
+    assert m2.drones(st2, modes, lam2).valid
+    sc2.drones[0].max_tilt = 0.01
+    assert "tilt" in m2.drones(st2, modes, lam2).reason
+
+
+def test_loose_drone_stays_within_cable_length(surface):
+    sc, m = surface
+    st = m.state(sc.start)
+    modes = ("fixed", "fixed", "loose", "loose")
+    lam = m.solve_forces(st, modes)
+    ds = m.drones(st, modes, lam)
+    for j, d in enumerate(sc.drones):
+        assert np.linalg.norm(ds.positions[j] - (sc.start[:2] + d.attachment)) <= d.cable_length
+        assert np.allclose(ds.thrusts[j], [0, d.mass * sc.gravity])
+    # with a previous position still in reach, a loose drone keeps it
+    prev = ds.positions + [0.1, 0.0]
+    kept = m.drones(st, modes, lam, prev)
+    assert np.allclose(kept.positions, prev)
+
+
+def test_modes_enumeration_counts():
+    assert len(mc.enumerate_modes(2, 2)) == 4 ** 2 * 2 ** 2
+    assert len(mc.enumerate_modes(2, 1, ("fixed", "right-slide", "left-slide"))) == 9 * 2
+    with_contact = mc.enumerate_modes(2, 1, require_contact=True)
+    assert len(with_contact) == (16 - 1) * 2 and all(m[:2] != ("separate", "separate") for m in with_contact)
+
+
+def test_qpsolvers_backend_agrees_with_proxsuite(surface):
+    sc, _ = surface
+    a, b = mc.Mechanics(sc, QPSolver("proxsuite")), mc.Mechanics(sc, QPSolver("qpsolvers:daqp"))
+    st_a, st_b = a.state([1.0, 0.55, 0.1]), b.state([1.0, 0.55, 0.1])
+    for modes in a.modes(st_a):
+        la, lb = a.solve_forces(st_a, modes), b.solve_forces(st_b, modes)
+        assert (la is None) == (lb is None), modes
+        if la is not None:
+            assert np.allclose(la, lb, atol=1e-5)
+    with pytest.raises(ValueError, match="not installed"):
+        QPSolver("qpsolvers:nope")

@@ -1,0 +1,119 @@
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+from uav_manip_planner import api, se2
+from uav_manip_planner.check import check_plan
+from uav_manip_planner.planner import PLANNERS, Node, dijkstra_path
+
+from conftest import planned
+
+FAST = [("square_on_surface", "3"), ("square_with_single_drone", "4"), ("square_on_surface", "2-on-surface")]
+
+
+@pytest.mark.parametrize("scenario,variant", FAST)
+def test_report_planner_reaches_the_goal_with_a_valid_plan(scenario, variant):
+    r = planned(scenario, variant)
+    assert r.success, r.reason
+    doc = r.document
+    last = doc["waypoints"][-1]["object_pose"]
+    assert se2.distance(last, doc["request"]["goal"]) < doc["request"]["goal_radius"]
+    assert check_plan(doc) == []
+    assert doc["stats"]["path_nodes"] == len(doc["waypoints"]) == len(r.tree["path"])
+    assert doc["stats"]["tree_nodes"] == len(r.tree["nodes"])
+
+
+def test_same_seed_same_plan_other_seed_other_tree():
+    a = api.plan("square_on_surface", "3", seed=4)
+    b = api.plan("square_on_surface", "3", seed=4)
+    c = api.plan("square_on_surface", "3", seed=5)
+    strip = lambda d: {k: v for k, v in d.items() if k != "stats"}
+    assert json.dumps(strip(a.document)) == json.dumps(strip(b.document))
+    assert a.tree == b.tree
+    assert a.tree != c.tree
+
+
+def test_single_drone_in_the_air_only_moves_towards_the_goal():
+    """Report 5.5.4: with theta exactly 0 only the goal samples move the object: tree == path."""
+    r = planned("square_with_single_drone", "4")
+    assert r.success
+    assert all(abs(n["pose"][2]) < 1e-9 for n in r.tree["nodes"])
+    assert len(r.tree["nodes"]) == len(r.tree["path"])
+
+
+def test_report_planner_cannot_start_variant_5():
+    """Report 5.5.5: from the air every sampled motion turns the square; no node is ever added."""
+    r = api.plan("square_with_single_drone", "5", planner="report", time_limit=2.0)
+    assert not r.success and r.document["stats"]["tree_nodes"] == 1
+    assert r.document["waypoints"] == []
+    assert r.document["stats"]["min_goal_distance"] == pytest.approx(
+        se2.distance(r.scenario.start, r.scenario.goal))
+
+
+def test_time_limit_and_cancel_are_honoured():
+    t0 = time.perf_counter()
+    r = api.plan("square_with_single_drone", "5", planner="report", time_limit=0.5)
+    assert time.perf_counter() - t0 < 5.0 and "time limit" in r.reason
+    calls = []
+    r = api.plan("square_with_single_drone", "5", planner="report", should_stop=lambda: calls.append(1) or len(calls) > 3)
+    assert r.reason == "cancelled" and not r.success
+
+
+def test_progress_is_reported():
+    seen = []
+    api.plan("square_on_surface", "3", progress=lambda n, s, d: seen.append((n, s, d)))
+    assert seen and seen[-1][2] < 0.2 and all(a[0] <= b[0] for a, b in zip(seen, seen[1:]))
+
+
+def test_bad_requests_are_refused_with_the_reason():
+    with pytest.raises(ValueError, match="start.*overlaps"):
+        api.plan("square_on_surface", "1", start=[1.0, 0.3, 0.0])
+    with pytest.raises(ValueError, match="goal.*outside the scenario bounds"):
+        api.plan("square_on_surface", "1", goal=[50.0, 0.5, 0.0])
+    with pytest.raises(ValueError, match="start.*finite"):
+        api.plan("square_on_surface", "1", start=[math.nan, 0.5, 0.0])
+    with pytest.raises(ValueError, match="not in static equilibrium"):
+        api.plan("square_with_single_drone", "4", start=[1.0, 2.0, 0.3])
+    with pytest.raises(ValueError, match="goal_radius"):
+        api.plan("square_on_surface", "1", goal_radius=-1.0)
+    with pytest.raises(ValueError, match="planner 'fast': unknown"):
+        api.plan("square_on_surface", "1", planner="fast")
+
+
+def test_dijkstra_finds_the_tree_path():
+    nodes = [Node(np.zeros(3), None), Node(np.zeros(3), 0, cost=1.0), Node(np.zeros(3), 1, cost=2.0),
+             Node(np.zeros(3), 0, cost=0.5), Node(np.zeros(3), 3, cost=3.0)]
+    assert dijkstra_path(nodes, 0, 2) == [0, 1, 2]
+    assert dijkstra_path(nodes, 0, 4) == [0, 3, 4]
+
+
+def test_report_options_are_the_reports():
+    o = PLANNERS["report"]
+    assert (o.max_nodes, o.goal_bias, o.w_r) == (500, 0.2, 1.0)
+    assert api.load_scenario("square_on_surface", "1").goal_radius == 0.2
+
+
+def test_checker_catches_broken_plans():
+    """The contract checker the suite relies on fails on each kind of violation."""
+    doc = planned("square_on_surface", "3").document
+
+    def broken(edit):
+        d = json.loads(json.dumps(doc))
+        edit(d)
+        return check_plan(d)
+
+    def first_att(d):
+        return next(c for c in d["waypoints"][3]["contacts"] if c["type"] == "attachment" and c["mode"] == "strained")
+
+    assert check_plan(doc) == []
+    assert any("equilibrium" in e for e in broken(lambda d: first_att(d)["force"].__setitem__(0, first_att(d)["force"][0] + 0.5)))
+    assert any("cable" in e for e in broken(lambda d: d["waypoints"][3]["drone_positions"][0].__setitem__(1, 9.0)))
+    assert any("thrust" in e for e in broken(lambda d: d["drones"][0].__setitem__("max_thrust", 1.0)))
+    assert any("tilt" in e for e in broken(lambda d: d["drones"][1].__setitem__("max_tilt", 1e-4)) +
+               broken(lambda d: d["drones"][0].__setitem__("max_tilt", 1e-4)))
+    assert any("overlaps" in e or "passes through" in e
+               for e in broken(lambda d: d["waypoints"][5]["object_pose"].__setitem__(1, 0.2)))
+    assert any("goal" in e for e in broken(lambda d: d["request"].__setitem__("goal", [6.0, 3.0, 0.0])))

@@ -1,0 +1,101 @@
+import os
+import textwrap
+
+import numpy as np
+import pytest
+
+from uav_manip_planner import scenario as sc_mod
+from uav_manip_planner.scenario import ScenarioError, list_variants, load_scenario
+
+EXPECTED = {
+    ("square_on_surface", "1"), ("square_on_surface", "2"), ("square_on_surface", "2-on-surface"),
+    ("square_on_surface", "3"), ("square_over_hill", "1"), ("square_over_bump", "1"),
+    ("slide_square_on_rugged_surface", "1"), ("slide_square_on_rugged_surface", "1-on-surface"),
+    ("square_with_single_drone", "1"), ("square_with_single_drone", "2"), ("square_with_single_drone", "3"),
+    ("square_with_single_drone", "4"), ("square_with_single_drone", "5"),
+}
+
+
+def test_every_report_variant_is_there_and_loads():
+    assert set(list_variants()) == EXPECTED
+    for name, variant in EXPECTED:
+        sc = load_scenario(name, variant)
+        assert sc.name == name and sc.variant == variant
+        assert sc.description, "each variant documents its reconstruction"
+        assert sc.obj.mass > 0 and all(d.cable_length > 0 for d in sc.drones)
+
+
+def test_variant_options_follow_the_report():
+    assert load_scenario("slide_square_on_rugged_surface", "1-on-surface").env_modes == (
+        "fixed", "right-slide", "left-slide")
+    assert load_scenario("square_over_bump", "1").require_contact
+    assert load_scenario("square_on_surface", "2-on-surface").require_contact
+    assert not load_scenario("square_on_surface", "2").require_contact
+    assert len(load_scenario("square_with_single_drone", "1").drones) == 1
+    frictions = sorted({s.friction for s in load_scenario("slide_square_on_rugged_surface", "1").environment})
+    assert len(frictions) >= 2
+
+
+GOOD = """
+name: custom
+environment:
+  shapes:
+    - {name: ground, friction: 0.5, vertices: [[-1, -1], [5, -1], [5, 0], [-1, 0]]}
+object:
+  mass: 1.0
+  friction: 1.0
+  polygons: [[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]]
+drones:
+  - {name: d0, mass: 0.5, max_thrust: 20, max_tilt: 0.7, cable_length: 1.0, attachment: [0.0, 0.5]}
+bounds: {x: [-1, 5], y: [0, 3]}
+variants:
+  "1": {start: [0.5, 0.5, 0.0], goal: [2.0, 0.5, 0.0]}
+"""
+
+BAD = [
+    ("missing field", "  mass: 1.0\n", "", "mass", "missing"),
+    ("wrong type", "  mass: 1.0\n", "  mass: heavy\n", "mass", "'heavy'"),
+    ("mass <= 0", "  mass: 1.0\n", "  mass: 0.0\n", "mass", "0.0"),
+    ("cable <= 0", "cable_length: 1.0", "cable_length: -1.0", "cable_length", "-1.0"),
+    ("negative friction", "friction: 0.5", "friction: -0.5", "friction", "-0.5"),
+    ("non-convex", "[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]",
+     "[[-0.5, -0.5], [0.5, -0.5], [0.0, 0.0], [0.5, 0.5], [-0.5, 0.5]]", "polygons[0]", "not convex"),
+    ("attachment outside", "attachment: [0.0, 0.5]", "attachment: [0.0, 0.9]", "attachment", "outside the object"),
+    ("unknown mode", '"1": {start', '"1": {env_modes: [hover], start', "env_modes", "'hover'"),
+]
+
+
+def write(tmp_path, text):
+    p = tmp_path / "custom.yaml"
+    p.write_text(textwrap.dedent(text))
+    return str(p)
+
+
+def test_inline_scenario_loads(tmp_path):
+    sc = load_scenario(write(tmp_path, GOOD), "1")
+    assert np.allclose(sc.obj.com, [0, 0]) and sc.drones[0].name == "d0"
+
+
+@pytest.mark.parametrize("label,old,new,field,value", BAD, ids=[b[0] for b in BAD])
+def test_malformed_file_names_file_field_and_value(tmp_path, label, old, new, field, value):
+    assert old in GOOD
+    path = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path, "1")
+    msg = str(e.value)
+    assert path in msg and field in msg and value in msg, msg
+
+
+def test_unknown_names_list_the_known_ones():
+    with pytest.raises(ScenarioError, match="known: .*square_on_surface"):
+        load_scenario("no_such_scenario", "1")
+    with pytest.raises(ScenarioError, match="known: 1, 2, 2-on-surface, 3"):
+        load_scenario("square_on_surface", "9")
+
+
+def test_installed_share_holds_every_scenario():
+    import glob
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scenarios")
+    names = {os.path.basename(p)[:-5] for p in glob.glob(os.path.join(here, "*.yaml"))} - {"library"}
+    assert names == {n for n, _ in EXPECTED}
+    assert here in sc_mod.scenario_dirs()

@@ -1,0 +1,162 @@
+"""The Python API: plan a scenario without ROS (docs/api.md)."""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import plan_io
+from .mechanics import Mechanics
+from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner
+from .qp import QPSolver
+from .scenario import Scenario, ScenarioError, list_variants, load_scenario
+
+__all__ = ["plan", "PlanResult", "check_request", "write_outputs", "load_scenario", "list_variants",
+           "planner_options", "ScenarioError"]
+
+
+@dataclass
+class PlanResult:
+    """One planning run: the plan document, the tree document and the objects behind them."""
+    scenario: Scenario
+    success: bool
+    reason: str
+    document: dict
+    tree: dict
+    tree_result: Optional[TreeResult] = None
+
+
+def planner_options(name: str, **overrides) -> PlannerOptions:
+    """A named option set (``report``, ``default``) with overrides."""
+    if name not in PLANNERS:
+        raise ValueError(f"planner {name!r}: unknown (known: {', '.join(PLANNERS)})")
+    return PLANNERS[name].with_overrides(**overrides) if overrides else PLANNERS[name]
+
+
+def _pose(value, field: str) -> np.ndarray:
+    try:
+        q = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field}: {value!r}: must be three numbers (x, y, theta)") from None
+    if q.shape != (3,):
+        raise ValueError(f"{field}: {value!r}: must be three numbers (x, y, theta)")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"{field}: {q.tolist()!r}: must be finite")
+    q[2] = (q[2] + math.pi) % (2 * math.pi) - math.pi
+    return q
+
+
+def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics: Optional[Mechanics] = None) -> None:
+    """Raise ValueError naming the field, the value and the reason when a request cannot be planned.
+
+    Start: finite, in the bounds, no overlap beyond max_penetration, and in
+    static equilibrium within the drone limits in some mode. Goal: finite, in
+    the bounds, no overlap. Goal radius: finite and > 0.
+    """
+    start, goal = _pose(start, "start"), _pose(goal, "goal")
+    if not (isinstance(goal_radius, (int, float)) and math.isfinite(goal_radius) and goal_radius > 0):
+        raise ValueError(f"goal_radius: {goal_radius!r}: must be a finite number > 0")
+    mech = mechanics or Mechanics(scenario)
+    (x0, x1), (y0, y1) = scenario.bounds["x"], scenario.bounds["y"]
+    for name, q in (("start", start), ("goal", goal)):
+        if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
+            raise ValueError(f"{name}: {q.round(4).tolist()}: outside the scenario bounds x {x0}..{x1}, y {y0}..{y1}")
+        st = mech.state(q)
+        if st.max_depth > scenario.max_penetration:
+            raise ValueError(f"{name}: {q.round(4).tolist()}: the object overlaps the environment by "
+                             f"{st.max_depth:.4f} m (more than {scenario.max_penetration} m)")
+    if mech.static_hold(mech.state(start)) is None:
+        raise ValueError(f"start: {start.round(4).tolist()}: not in static equilibrium: no contact mode holds the "
+                     f"object there within the drone limits")
+
+
+def plan(scenario, variant: str = "1", *, planner: str = "report", seed: int = 0,
+         time_limit: Optional[float] = None, start=None, goal=None, goal_radius: Optional[float] = None,
+         progress: Optional[ProgressFn] = None, should_stop: Optional[Callable[[], bool]] = None,
+         qp_backend: Optional[str] = None, options: Optional[PlannerOptions] = None) -> PlanResult:
+    """Plan one scenario variant (a name, a path or a Scenario) and return the documents.
+
+    Raises ScenarioError / ValueError for bad input (unknown scenario or
+    planner, bad poses); a search that finds no plan is a result with
+    ``success`` False and the reason.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, str(variant))
+    opts = options or planner_options(planner)
+    if qp_backend:
+        opts = opts.with_overrides(qp_backend=qp_backend)
+    q0 = sc.start if start is None else _pose(start, "start")
+    q1 = sc.goal if goal is None else _pose(goal, "goal")
+    radius = sc.goal_radius if goal_radius is None else float(goal_radius)
+    mech = Mechanics(sc, QPSolver(opts.qp_backend))
+    check_request(sc, q0, q1, radius, mech)
+    rrt = make_planner(sc, opts, q0, q1, radius, int(seed), mech)
+    result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop)
+    waypoints = plan_io.build_waypoints(mech, result)
+    request = {"w_r": opts.w_r, "seed": int(seed), "time_limit": time_limit}
+    doc = plan_io.build_document(sc, result, mech, opts.name, request, waypoints,
+                                 extra_stats=path_metrics(waypoints, sc))
+    return PlanResult(sc, result.success, result.reason, doc, plan_io.tree_document(sc, result), result)
+
+
+def path_metrics(waypoints: List[dict], scenario: Scenario) -> dict:
+    """Drone effort (integral of thrust norm along the object path, per unit of (3.9) motion),
+    drone path length and the largest drone jump between consecutive waypoints."""
+    if not waypoints:
+        return {}
+    from . import se2
+    effort = length = jump = 0.0
+    for a, b in zip(waypoints, waypoints[1:]):
+        ds = se2.distance(a["object_pose"], b["object_pose"])
+        effort += ds * float(np.sum(np.linalg.norm(np.asarray(a["thrusts"]), axis=1)))
+        steps = np.linalg.norm(np.asarray(b["drone_positions"]) - np.asarray(a["drone_positions"]), axis=1)
+        length += float(steps.sum())
+        jump = max(jump, float(steps.max()))
+    return {"effort": effort, "drone_path_length": length, "max_drone_jump": jump}
+
+
+def write_outputs(result: PlanResult, out_dir: str, record: bool = True, png: bool = True) -> List[str]:
+    """Write plan.json, tree.json, summary.txt, plan.png and run.mcap into out_dir; return the paths.
+
+    plan.json is written first; a failure of the picture or the log is
+    reported (raised after the others are written) but never loses the plan.
+    """
+    os.makedirs(out_dir, exist_ok=True)
+    written, errors = [], []
+    for name, obj in (("plan.json", result.document), ("tree.json", result.tree)):
+        path = os.path.join(out_dir, name)
+        plan_io.write_json(path, obj)
+        written.append(path)
+    path = os.path.join(out_dir, "summary.txt")
+    plan_io.atomic_write(path, plan_io.summary_text(result.document).encode())
+    written.append(path)
+    if png:
+        try:
+            from . import plot
+            path = os.path.join(out_dir, "plan.png")
+            plot.plot_plan(result.document, result.tree, path)
+            written.append(path)
+        except Exception as e:  # noqa: BLE001 - reported below, the plan is kept
+            errors.append(f"plan.png: {e}")
+    if record:
+        try:
+            from . import recorder
+            path = os.path.join(out_dir, "run.mcap")
+            recorder.record_run(path, result.document, result.tree)
+            written.append(path)
+        except Exception as e:  # noqa: BLE001
+            errors.append(f"run.mcap: {e}")
+    if errors:
+        raise OutputError(written, errors)
+    return written
+
+
+class OutputError(RuntimeError):
+    """Some outputs could not be written; ``written`` lists the ones that were."""
+
+    def __init__(self, written: List[str], errors: List[str]):
+        super().__init__("; ".join(errors))
+        self.written = written
+        self.errors = errors

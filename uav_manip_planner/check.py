@@ -1,0 +1,230 @@
+"""An independent checker of plan documents (DESIGN.md, "Plan document").
+
+It reads only the JSON document and re-checks every waypoint with plain
+geometry, sharing no code with the planner's mechanics: equilibrium of the
+listed forces and the weight, friction cones and slide directions, cable
+lengths and directions, thrust and tilt limits, drone positions outside the
+environment and the object, overlap depth (separating axes), and the motion
+between consecutive waypoints (fixed contacts stay, sliding ones slide the
+named way, to within max_penetration across the surface; no passing
+through anything).
+
+``check_plan(doc)`` returns a list of violations (empty: the plan is valid);
+``python -m uav_manip_planner.check plan.json`` prints them.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from typing import List
+
+import numpy as np
+
+FORCE_TOL = 1e-5
+GEOM_TOL = 1e-6
+SUBSTEPS = 8
+
+
+def _rot(th):
+    c, s = math.cos(th), math.sin(th)
+    return np.array([[c, -s], [s, c]])
+
+
+def _poly_world(poly, pose):
+    return np.asarray(poly, float) @ _rot(pose[2]).T + np.asarray(pose[:2], float)
+
+
+def penetration(a: np.ndarray, b: np.ndarray) -> float:
+    """Overlap depth of two convex polygons by separating axes (0 when apart or touching)."""
+    depth = math.inf
+    for poly in (a, b):
+        e = np.roll(poly, -1, axis=0) - poly
+        normals = np.stack([e[:, 1], -e[:, 0]], axis=1)
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        for n in normals:
+            pa, pb = a @ n, b @ n
+            overlap = min(pa.max() - pb.min(), pb.max() - pa.min())
+            if overlap <= 0:
+                return 0.0
+            depth = min(depth, overlap)
+    return depth
+
+
+def _inside(p, poly, margin=0.0) -> bool:
+    poly = np.asarray(poly, float)
+    e = np.roll(poly, -1, axis=0) - poly
+    r = np.asarray(p, float) - poly
+    cross = (e[:, 0] * r[:, 1] - e[:, 1] * r[:, 0]) / np.linalg.norm(e, axis=1)
+    area = np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    if area < 0:
+        cross = -cross
+    return bool(np.all(cross > margin))
+
+
+def _interp(p0, p1, t):
+    """Pose on the constant-body-twist motion from p0 to p1 ((3.7)-(3.8)), without the planner's code."""
+    th0 = p0[2]
+    dth = (p1[2] - p0[2] + math.pi) % (2 * math.pi) - math.pi
+    dp = _rot(-th0) @ (np.asarray(p1[:2]) - np.asarray(p0[:2]))
+    if abs(dth) < 1e-9:
+        v = dp
+    else:
+        a, b = math.sin(dth) / dth, (1 - math.cos(dth)) / dth
+        v = np.linalg.solve(np.array([[a, -b], [b, a]]), dp)
+    w = dth * t
+    if abs(w) < 1e-12:
+        move = v * t
+    else:
+        a, b = math.sin(w) / dth, (1 - math.cos(w)) / dth
+        move = np.array([[a, -b], [b, a]]) @ v
+    p = np.asarray(p0[:2]) + _rot(th0) @ move
+    return np.array([p[0], p[1], th0 + w])
+
+
+def check_plan(doc: dict) -> List[str]:
+    """Every violation of the plan contract in doc, as readable strings."""
+    errs: List[str] = []
+    if doc.get("format") != "uav_manip_planner/plan":
+        return [f"format: {doc.get('format')!r}: not a plan document"]
+    wps = doc["waypoints"]
+    if doc["success"] and not wps:
+        errs.append("success but no waypoints")
+    if not wps:
+        return errs
+    g = doc["gravity"]
+    obj = doc["object"]
+    drones = doc["drones"]
+    env = [np.asarray(e["vertices"], float) for e in doc["environment"]]
+    max_pen = doc["max_penetration"]
+    req = doc["request"]
+    if np.linalg.norm(np.asarray(wps[0]["object_pose"]) - np.asarray(req["start"])) > 1e-6:
+        errs.append("first waypoint is not the start")
+    if doc["success"]:
+        last, goal = wps[-1]["object_pose"], req["goal"]
+        dth = abs((last[2] - goal[2] + math.pi) % (2 * math.pi) - math.pi)
+        d = math.hypot(last[0] - goal[0], last[1] - goal[1]) + req.get("w_r", 1.0) * min(dth, 2 * math.pi - dth)
+        if d >= req["goal_radius"] + 1e-9:
+            errs.append(f"last waypoint {d:.4f} from the goal, radius {req['goal_radius']}")
+    for k, w in enumerate(wps):
+        tag = f"waypoint {k}"
+        q = np.asarray(w["object_pose"], float)
+        R = _rot(q[2])
+        com = q[:2] + R @ np.asarray(obj["com"])
+        weight = np.array([0.0, -obj["mass"] * g])
+        F = weight.copy()
+        M = com[0] * weight[1] - com[1] * weight[0]
+        for c in w["contacts"]:
+            f = np.asarray(c["force"], float)
+            p = np.asarray(c["point"], float)
+            F += f
+            M += p[0] * f[1] - p[1] * f[0]
+        scale = max(1.0, obj["mass"] * g)
+        if np.linalg.norm(F) > FORCE_TOL * scale or abs(M) > FORCE_TOL * scale * 10:
+            errs.append(f"{tag}: not in equilibrium: force residual {F.round(8).tolist()}, moment {M:.2e}")
+        polys = [_poly_world(p, q) for p in obj["polygons"]]
+        for poly in polys:
+            for e_i, e in enumerate(env):
+                d = penetration(poly, e)
+                if d > max_pen + 1e-9:
+                    errs.append(f"{tag}: object overlaps {doc['environment'][e_i]['name']} by {d:.4f} m")
+        for c in w["contacts"]:
+            f = np.asarray(c["force"], float)
+            mode = c["mode"]
+            if c["type"] == "environment":
+                n = np.asarray(c["normal"], float)
+                t = np.array([n[1], -n[0]])
+                fn, ft = f @ n, f @ t
+                mu = c["mu"]
+                if mode == "separate":
+                    if np.linalg.norm(f) > FORCE_TOL:
+                        errs.append(f"{tag}: separate contact carries {f.tolist()}")
+                    continue
+                if fn <= 0:
+                    errs.append(f"{tag}: {mode} contact pulls (normal force {fn:.3g})")
+                if mode == "fixed" and abs(ft) > mu * fn + FORCE_TOL:
+                    errs.append(f"{tag}: fixed contact outside its friction cone ({abs(ft):.4g} > {mu * fn:.4g})")
+                if mode == "right-slide" and abs(ft + mu * fn) > FORCE_TOL:
+                    errs.append(f"{tag}: right-slide force not on the cone edge opposing the slide")
+                if mode == "left-slide" and abs(ft - mu * fn) > FORCE_TOL:
+                    errs.append(f"{tag}: left-slide force not on the cone edge opposing the slide")
+            else:
+                j = c["drone"]
+                dr = drones[j]
+                att = q[:2] + R @ np.asarray(dr["attachment"], float)
+                if np.linalg.norm(att - np.asarray(c["point"])) > GEOM_TOL:
+                    errs.append(f"{tag}: {dr['name']} attachment point does not follow the object")
+                dpos = np.asarray(w["drone_positions"][j], float)
+                L = np.linalg.norm(dpos - att)
+                if mode == "strained":
+                    if abs(L - dr["cable_length"]) > GEOM_TOL:
+                        errs.append(f"{tag}: {dr['name']} strained cable {L:.6f} m long, not {dr['cable_length']}")
+                    fnorm = np.linalg.norm(f)
+                    if fnorm <= 0 or np.linalg.norm(f / fnorm - (dpos - att) / L) > 1e-6:
+                        errs.append(f"{tag}: {dr['name']} cable force does not point from attachment to drone")
+                else:
+                    if np.linalg.norm(f) > FORCE_TOL:
+                        errs.append(f"{tag}: {dr['name']} loose cable carries {f.tolist()}")
+                    if L > dr["cable_length"] + GEOM_TOL:
+                        errs.append(f"{tag}: {dr['name']} loose cable stretched to {L:.4f} m")
+                T = np.asarray(w["thrusts"][j], float)
+                expected = f + np.array([0.0, dr["mass"] * g])
+                if np.linalg.norm(T - expected) > FORCE_TOL:
+                    errs.append(f"{tag}: {dr['name']} thrust {T.tolist()} is not cable force plus weight")
+                tn = np.linalg.norm(T)
+                if tn > dr["max_thrust"] + 1e-9:
+                    errs.append(f"{tag}: {dr['name']} thrust {tn:.3f} N above {dr['max_thrust']}")
+                if tn > 0 and math.acos(max(-1, min(1, T[1] / tn))) > dr["max_tilt"] + 1e-9:
+                    errs.append(f"{tag}: {dr['name']} tilt above {dr['max_tilt']} rad")
+                for e_i, e in enumerate(env):
+                    if _inside(dpos, e):
+                        errs.append(f"{tag}: {dr['name']} inside {doc['environment'][e_i]['name']}")
+                for poly in polys:
+                    if _inside(dpos, poly):
+                        errs.append(f"{tag}: {dr['name']} inside the object")
+        if k + 1 < len(wps):
+            q1 = np.asarray(wps[k + 1]["object_pose"], float)
+            R1 = _rot(q1[2])
+            for c in w["contacts"]:
+                if c["type"] != "environment":
+                    continue
+                body = R.T @ (np.asarray(c["point"]) - q[:2])
+                d = (q1[:2] + R1 @ body) - np.asarray(c["point"])
+                n = np.asarray(c["normal"], float)
+                t = np.array([n[1], -n[0]])
+                mode = c["mode"]
+                if mode == "fixed" and np.linalg.norm(d) > 1e-5:
+                    errs.append(f"{tag}: fixed contact moves by {np.linalg.norm(d):.2e} m")
+                if mode in ("right-slide", "left-slide"):
+                    sign = 1.0 if mode == "right-slide" else -1.0
+                    if abs(d @ n) > max_pen or sign * (d @ t) <= 0:
+                        errs.append(f"{tag}: {mode} contact moves {d.round(6).tolist()}, not along its slide")
+                if mode == "separate" and d @ n < -1e-5:
+                    errs.append(f"{tag}: separating contact moves into the surface")
+            for i in range(1, SUBSTEPS):
+                qi = _interp(q, q1, i / SUBSTEPS)
+                for poly in obj["polygons"]:
+                    pw = _poly_world(poly, qi)
+                    for e_i, e in enumerate(env):
+                        d = penetration(pw, e)
+                        if d > max_pen + 1e-9:
+                            errs.append(f"{tag}->{k + 1}: object passes through {doc['environment'][e_i]['name']} "
+                                        f"({d:.4f} m)")
+    return errs
+
+
+def main(argv=None) -> int:
+    paths = (argv if argv is not None else sys.argv[1:])
+    bad = 0
+    for path in paths:
+        with open(path, encoding="utf-8") as f:
+            errs = check_plan(json.load(f))
+        print(f"{path}: {'valid' if not errs else f'{len(errs)} violations'}")
+        for e in errs:
+            print(f"  {e}")
+        bad += bool(errs)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,311 @@
+"""Quasi-static mechanics of the object, cables and drones (report chapter 3).
+
+- grasp map (3.11)-(3.14),
+- contact-mode enumeration (section 4.2, n_modes = 4^n_env * 2^n_att),
+- the force problem (3.17)-(3.21) and the velocity problem (3.22)-(3.25),
+- inverse configuration (3.16) and thrust (3.15) with the drone limits of 3.2.3.
+
+Strict inequalities. The report's QPs have strict inequalities, which a QP
+solver cannot express. They become non-strict with a margin:
+``lambda_y >= FORCE_MARGIN`` for a pushing environment contact and
+``lambda_y <= -FORCE_MARGIN`` for a strained cable (1 mN), and
+``v_y >= VELOCITY_MARGIN``, ``+-v_x >= VELOCITY_MARGIN`` for separating and
+sliding contacts (1 mm/s at the body twist scale of (3.8) with dt = 1 s).
+The friction cone of a fixed contact, ``-mu lambda_y < lambda_x < mu
+lambda_y``, is kept non-strict: a force on the cone's edge still sticks in
+the limit, and the strict form would forbid mu = 0.
+
+Loose cables. (3.16) needs a force direction, which a loose cable has not.
+A loose drone keeps its previous position when that is still within cable
+length of its attachment point and valid; otherwise it hovers straight above
+the attachment point at ``SLACK_FRACTION`` of the cable length. Either way
+its distance to the attachment point is at most the cable length and its
+thrust is its own weight.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import se2
+from .contacts import Contact, ContactDetector, attachment_contacts
+from .qp import QPSolver
+from .scenario import ATT_MODES, ENV_MODES, Scenario, point_in_polygon
+
+FORCE_MARGIN = 1e-3
+VELOCITY_MARGIN = 1e-3
+SLACK_FRACTION = 0.9
+DRONE_RADIUS = 0.1
+
+Modes = Tuple[str, ...]
+
+
+# --------------------------------------------------------------------------- grasp map
+
+def contact_transform(p, n) -> np.ndarray:
+    """(3.11): g_BC of the contact frame at point p with normal n (into the object), body frame."""
+    return np.array([[n[1], n[0], p[0]], [-n[0], n[1], p[1]], [0.0, 0.0, 1.0]])
+
+
+def contact_map(p, n) -> np.ndarray:
+    """(3.12): G_i = Ad^T_{g_BC^-1} [I2; 0], mapping lambda_i (contact frame) to the body wrench."""
+    ad = se2.adjoint(se2.inverse(contact_transform(p, n)))
+    return ad.T @ np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+
+
+def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
+    """(3.13): G = [G_1, ..., G_n], so that F^B = G lambda and v_c = G^T v_b (3.14)."""
+    if not contacts:
+        return np.zeros((3, 0))
+    return np.hstack([contact_map(c.point, c.normal) for c in contacts])
+
+
+def contact_rotation(n) -> np.ndarray:
+    """R_BC of (3.11): columns are the contact frame's x axis and normal (y axis), body frame."""
+    return np.array([[n[1], n[0]], [-n[0], n[1]]])
+
+
+def rotation(theta: float) -> np.ndarray:
+    """R_WB of pose angle theta."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def external_wrench(q, scenario: Scenario) -> np.ndarray:
+    """F_e^B(q) of (3.19): the object's weight at its centre of mass, as a body-frame wrench."""
+    r = rotation(q[2])
+    f = r.T @ np.array([0.0, -scenario.obj.mass * scenario.gravity])
+    com = scenario.obj.com
+    return np.array([f[0], f[1], com[0] * f[1] - com[1] * f[0]])
+
+
+# --------------------------------------------------------------------------- modes
+
+def enumerate_modes(n_env: int, n_att: int, env_modes: Sequence[str] = ENV_MODES,
+                    require_contact: bool = False) -> List[Modes]:
+    """All contact-mode combinations (section 4.2): environment modes, then attachment modes.
+
+    ``env_modes`` restricts the environment modes a scenario allows; with
+    ``require_contact`` a combination in which every environment contact
+    separates is left out (the object must keep touching the environment).
+    """
+    env = [m for m in ENV_MODES if m in env_modes]
+    out = []
+    for e in itertools.product(env, repeat=n_env):
+        if require_contact and n_env and all(m == "separate" for m in e):
+            continue
+        for a in itertools.product(ATT_MODES, repeat=n_att):
+            out.append(tuple(e) + tuple(a))
+    return out
+
+
+# --------------------------------------------------------------------------- state at a pose
+
+@dataclass
+class PoseState:
+    """Contacts and grasp map at one object pose (``update-simulator-information``)."""
+    q: np.ndarray
+    env: List[Contact]
+    att: List[Contact]
+    G: np.ndarray
+    F_e: np.ndarray
+    max_depth: float
+
+    @property
+    def contacts(self) -> List[Contact]:
+        return self.env + self.att
+
+
+def force_constraints(state: PoseState, modes: Modes):
+    """(3.17), (3.18), (3.19) as the system (3.20): A lambda = b, C lambda >= l."""
+    n = len(state.contacts)
+    A_rows, b, C_rows, l = [state.G], [-state.F_e], [], []
+
+    def row(i, coeffs):
+        r = np.zeros(2 * n)
+        r[2 * i], r[2 * i + 1] = coeffs
+        return r
+
+    for i, (c, m) in enumerate(zip(state.contacts, modes)):
+        mu = c.mu
+        if m in ("separate", "loose"):
+            A_rows += [row(i, (1, 0))[None], row(i, (0, 1))[None]]
+            b += [[0.0], [0.0]]
+        elif m == "fixed":
+            C_rows += [row(i, (0, 1)), row(i, (-1, mu)), row(i, (1, mu))]
+            l += [FORCE_MARGIN, 0.0, 0.0]
+        elif m == "right-slide":
+            A_rows.append(row(i, (1, mu))[None])
+            b.append([0.0])
+            C_rows.append(row(i, (0, 1)))
+            l.append(FORCE_MARGIN)
+        elif m == "left-slide":
+            A_rows.append(row(i, (-1, mu))[None])
+            b.append([0.0])
+            C_rows.append(row(i, (0, 1)))
+            l.append(FORCE_MARGIN)
+        elif m == "strained":
+            C_rows.append(row(i, (0, -1)))
+            l.append(FORCE_MARGIN)
+        else:
+            raise ValueError(f"contact {i}: unknown mode {m!r}")
+    A = np.vstack(A_rows)
+    bb = np.concatenate([np.atleast_1d(np.asarray(x, float)).ravel() for x in b])
+    C = np.array(C_rows) if C_rows else np.zeros((0, 2 * n))
+    return A, bb, C, np.array(l, float)
+
+
+def velocity_constraints(state: PoseState, modes: Modes):
+    """(3.22)-(3.24): A v_o = b, C v_o >= l, with v_c = G^T v_o (3.14) of the environment contacts."""
+    A_rows, b, C_rows, l = [], [], [], []
+    for i, (c, m) in enumerate(zip(state.env, modes)):
+        Gi_T = state.G[:, 2 * i:2 * i + 2].T  # rows: v_cx, v_cy
+        if m == "separate":
+            C_rows.append(Gi_T[1]); l.append(VELOCITY_MARGIN)
+        elif m == "fixed":
+            A_rows += [Gi_T[0], Gi_T[1]]; b += [0.0, 0.0]
+        elif m == "right-slide":
+            A_rows.append(Gi_T[1]); b.append(0.0)
+            C_rows.append(Gi_T[0]); l.append(VELOCITY_MARGIN)
+        elif m == "left-slide":
+            A_rows.append(Gi_T[1]); b.append(0.0)
+            C_rows.append(-Gi_T[0]); l.append(VELOCITY_MARGIN)
+        else:
+            raise ValueError(f"environment contact {i}: unknown mode {m!r}")
+    A = np.array(A_rows) if A_rows else np.zeros((0, 3))
+    C = np.array(C_rows) if C_rows else np.zeros((0, 3))
+    return A, np.array(b, float), C, np.array(l, float)
+
+
+@dataclass
+class DroneState:
+    """Drone positions (3.16), thrusts (3.15) and, when a limit is broken, the reason."""
+    positions: np.ndarray  # (N, 2) world
+    thrusts: np.ndarray  # (N, 2) world
+    cable_forces: np.ndarray  # (N, 2) world, force of each cable on the object
+    reason: Optional[str] = None
+
+    @property
+    def valid(self) -> bool:
+        return self.reason is None
+
+
+class Mechanics:
+    """The report's ConstraintCalculator (4.1.6) for one scenario."""
+
+    def __init__(self, scenario: Scenario, solver: Optional[QPSolver] = None):
+        self.scenario = scenario
+        self.solver = solver or QPSolver()
+        self.detector = ContactDetector(scenario)
+        self.att = attachment_contacts(scenario)
+        self._world_polys = [s.vertices for s in scenario.environment]
+
+    def state(self, q) -> PoseState:
+        """Contacts, grasp map and external wrench at pose q."""
+        q = np.asarray(q, float)
+        cs = self.detector.detect(q)
+        contacts = cs.contacts + self.att
+        return PoseState(q, cs.contacts, self.att, grasp_map(contacts), external_wrench(q, self.scenario),
+                         cs.max_depth)
+
+    def modes(self, state: PoseState, env_modes=None, require_contact=None) -> List[Modes]:
+        sc = self.scenario
+        return enumerate_modes(len(state.env), len(state.att), sc.env_modes if env_modes is None else env_modes,
+                               sc.require_contact if require_contact is None else require_contact)
+
+    def solve_forces(self, state: PoseState, modes: Modes) -> Optional[np.ndarray]:
+        """(3.21): the contact forces of least norm that hold the object in the given modes."""
+        A, b, C, l = force_constraints(state, modes)
+        n = A.shape[1]
+        return self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l)
+
+    def solve_velocity(self, state: PoseState, modes: Modes, v_d) -> Optional[np.ndarray]:
+        """(3.25): the body twist closest to v_d that the environment modes allow."""
+        A, b, C, l = velocity_constraints(state, modes)
+        return self.solver.solve(np.eye(3), -np.asarray(v_d, float), A, b, C, l)
+
+    def static_modes(self, state: PoseState) -> Modes:
+        """The report's validity modes: every environment contact fixed, every cable strained."""
+        return ("fixed",) * len(state.env) + ("strained",) * len(state.att)
+
+    def static_hold(self, state: PoseState, previous: Optional[np.ndarray] = None):
+        """A motionless equilibrium at the state within the drone limits: (modes, lambda, DroneState) or None.
+
+        Modes tried: every environment contact fixed and every cable strained
+        first, then every combination of fixed/separate and strained/loose.
+        """
+        first = self.static_modes(state)
+        others = [m for m in enumerate_modes(len(state.env), len(state.att), ("fixed", "separate")) if m != first]
+        for modes in [first] + others:
+            lam = self.solve_forces(state, modes)
+            if lam is None:
+                continue
+            ds = self.drones(state, modes, lam, previous)
+            if ds.valid:
+                return modes, lam, ds
+        return None
+
+    def world_forces(self, state: PoseState, lam: np.ndarray) -> np.ndarray:
+        """Each contact's force on the object in the world frame, (n, 2)."""
+        r = rotation(state.q[2])
+        return np.array([r @ contact_rotation(c.normal) @ lam[2 * i:2 * i + 2]
+                         for i, c in enumerate(state.contacts)]).reshape(-1, 2)
+
+    def object_polygons_world(self, q) -> List[np.ndarray]:
+        r = rotation(q[2])
+        return [poly @ r.T + q[:2] for poly in self.scenario.obj.polygons]
+
+    def drones(self, state: PoseState, modes: Modes, lam: np.ndarray,
+               previous: Optional[np.ndarray] = None) -> DroneState:
+        """Inverse configuration (3.16), thrusts (3.15) and the limits of section 3.2.3."""
+        sc = self.scenario
+        q = state.q
+        r = rotation(q[2])
+        n_env = len(state.env)
+        forces = self.world_forces(state, lam)[n_env:]
+        positions = np.zeros((len(sc.drones), 2))
+        thrusts = np.zeros((len(sc.drones), 2))
+        reason = None
+        obj_polys = self.object_polygons_world(q)
+        for j, (d, c) in enumerate(zip(sc.drones, state.att)):
+            p_w = q[:2] + r @ c.point
+            f = forces[j]
+            mode = modes[n_env + j]
+            if mode == "strained":
+                positions[j] = p_w + d.cable_length * f / np.linalg.norm(f)
+            else:
+                f = np.zeros(2)
+                forces[j] = f
+                keep = previous is not None and np.linalg.norm(previous[j] - p_w) <= d.cable_length - 1e-9
+                if keep and self._position_free(previous[j], obj_polys):
+                    positions[j] = previous[j]
+                else:
+                    positions[j] = p_w + np.array([0.0, SLACK_FRACTION * d.cable_length])
+            thrusts[j] = f + np.array([0.0, d.mass * sc.gravity])
+            if reason is None:
+                reason = self._limit_violation(d, positions[j], thrusts[j], obj_polys)
+        return DroneState(positions, thrusts, forces, reason)
+
+    def _position_free(self, p, obj_polys) -> bool:
+        return not any(point_in_polygon(p, poly, tol=DRONE_RADIUS) for poly in self._world_polys + obj_polys)
+
+    def _limit_violation(self, d, pos, thrust, obj_polys) -> Optional[str]:
+        t = float(np.linalg.norm(thrust))
+        if t > d.max_thrust:
+            return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N"
+        tilt = math.acos(max(-1.0, min(1.0, thrust[1] / t))) if t > 0 else 0.0
+        if tilt > d.max_tilt:
+            return f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad"
+        if not self._position_free(pos, obj_polys):
+            return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object"
+        return None
+
+
+def tilt_of(thrust) -> float:
+    """Banking angle phi = arccos(T_y / |T|) of section 3.2.3."""
+    t = float(np.linalg.norm(thrust))
+    return math.acos(max(-1.0, min(1.0, thrust[1] / t))) if t > 0 else 0.0

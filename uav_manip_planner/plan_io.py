@@ -1,0 +1,153 @@
+"""The plan JSON document (DESIGN.md, "Plan document"), the tree JSON and the text summary.
+
+The plan document is a stable contract read by other tools; version 1.
+Waypoint k carries the object pose, the drones' positions and thrusts and
+every contact's mode and force (world frame) of the motion from waypoint k
+to k + 1. The last waypoint has no motion after it: it carries a static
+equilibrium (fixed or separate environment contacts, strained or loose
+cables) that respects the drone limits.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from .mechanics import Mechanics, Modes, PoseState, rotation
+from .planner import TreeResult
+from .scenario import Scenario
+
+FORMAT = "uav_manip_planner/plan"
+TREE_FORMAT = "uav_manip_planner/tree"
+VERSION = 1
+
+
+def _r(x, nd=12):
+    return np.round(np.asarray(x, float), nd).tolist()
+
+
+def waypoint_dict(mech: Mechanics, st: PoseState, modes: Modes, lam: np.ndarray, drones) -> Dict[str, Any]:
+    """One waypoint of the plan document."""
+    q = st.q
+    r = rotation(q[2])
+    forces = mech.world_forces(st, lam)
+    contacts = []
+    n_env = len(st.env)
+    for i, c in enumerate(st.env):
+        contacts.append({"type": "environment", "point": _r(q[:2] + r @ c.point), "normal": _r(r @ c.normal),
+                         "mode": modes[i], "mu": float(c.mu), "force": _r(forces[i])})
+    for j, c in enumerate(st.att):
+        f = forces[n_env + j] if modes[n_env + j] == "strained" else np.zeros(2)
+        contacts.append({"type": "attachment", "drone": j, "point": _r(q[:2] + r @ c.point),
+                         "mode": modes[n_env + j], "force": _r(f)})
+    return {"object_pose": _r(q), "drone_positions": _r(drones.positions), "thrusts": _r(drones.thrusts),
+            "contacts": contacts}
+
+
+def build_waypoints(mech: Mechanics, result: TreeResult) -> List[Dict[str, Any]]:
+    """The plan's waypoints along result.path (empty for a failed run)."""
+    nodes, path = result.nodes, result.path
+    out = []
+    previous = None
+    for k, idx in enumerate(path):
+        st = mech.state(nodes[idx].pose)
+        if k + 1 < len(path):
+            child = nodes[path[k + 1]]
+            out.append(waypoint_dict(mech, st, child.modes, child.forces, child.drones))
+            previous = child.drones.positions
+            continue
+        hold = mech.static_hold(st, previous)
+        if hold is None:
+            raise RuntimeError(f"goal node {nodes[idx].pose.tolist()} has no static equilibrium within the limits")
+        out.append(waypoint_dict(mech, st, *hold))
+    return out
+
+
+def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, planner: str, request: Dict[str, Any],
+                   waypoints: Optional[List[Dict[str, Any]]] = None, extra_stats: Optional[dict] = None) -> dict:
+    """The plan document of one run (also for a failed run: success false, no waypoints)."""
+    st = result.stats
+    stats = {"planning_time_s": st.planning_time_s, "tree_nodes": st.tree_nodes, "sampled_nodes": st.sampled_nodes,
+             "path_nodes": st.path_nodes, "min_goal_distance": st.min_goal_distance, "qp_solves": st.qp_solves,
+             "qp_time_s": st.qp_seconds}
+    stats.update(extra_stats or {})
+    return {
+        "format": FORMAT, "version": VERSION,
+        "scenario": scenario.name, "variant": scenario.variant, "planner": planner,
+        "request": {"start": _r(result.start), "goal": _r(result.goal), "goal_radius": result.goal_radius,
+                    **request},
+        "success": bool(result.success), "reason": result.reason,
+        "stats": stats,
+        "gravity": scenario.gravity,
+        "max_penetration": scenario.max_penetration,
+        "object": {"mass": scenario.obj.mass, "com": _r(scenario.obj.com), "friction": scenario.obj.friction,
+                   "polygons": [_r(p) for p in scenario.obj.polygons]},
+        "drones": [{"name": d.name, "mass": d.mass, "max_thrust": d.max_thrust, "max_tilt": d.max_tilt,
+                    "cable_length": d.cable_length, "attachment": _r(d.attachment)} for d in scenario.drones],
+        "environment": [{"name": s.name, "friction": s.friction, "vertices": _r(s.vertices)}
+                        for s in scenario.environment],
+        "waypoints": build_waypoints(mech, result) if waypoints is None else waypoints,
+    }
+
+
+def tree_document(scenario: Scenario, result: TreeResult) -> dict:
+    """The explored tree (docs/api.md, "Tree JSON")."""
+    nodes = []
+    for i, n in enumerate(result.nodes):
+        nodes.append({"id": i, "pose": _r(n.pose), "parent": n.parent,
+                      "modes": list(n.modes) if n.modes is not None else None,
+                      "drone_positions": _r(n.drones.positions) if n.drones is not None else None})
+    return {"format": TREE_FORMAT, "version": 1, "scenario": scenario.name, "variant": scenario.variant,
+            "nodes": nodes, "path": list(result.path)}
+
+
+def summary_text(doc: dict) -> str:
+    """The report's tree_info.txt: the run's request, outcome and statistics."""
+    s = doc["stats"]
+    lines = [
+        f"scenario: {doc['scenario']}  variant: {doc['variant']}  planner: {doc.get('planner', '')}",
+        f"start: {doc['request']['start']}",
+        f"goal: {doc['request']['goal']}  goal radius: {doc['request']['goal_radius']}",
+        f"seed: {doc['request'].get('seed')}",
+        f"success: {doc['success']}  ({doc['reason']})",
+        f"planning time: {s['planning_time_s']:.3f} s",
+        f"nodes in tree: {s['tree_nodes']}",
+        f"nodes in path: {s['path_nodes']}",
+        f"sampled nodes: {s['sampled_nodes']}",
+        f"min distance to goal: {s['min_goal_distance']:.4f}",
+        f"QP solves: {s['qp_solves']}"
+        + (f"  ({1e6 * s['qp_time_s'] / s['qp_solves']:.1f} us each)" if s.get("qp_solves") else ""),
+    ]
+    for k in ("effort", "drone_path_length", "max_drone_jump"):
+        if k in s:
+            lines.append(f"{k.replace('_', ' ')}: {s[k]:.4f}")
+    if doc["waypoints"]:
+        lines.append("waypoints (object pose | modes):")
+        for k, w in enumerate(doc["waypoints"]):
+            modes = " ".join(c["mode"] for c in w["contacts"])
+            lines.append(f"  {k:3d} {np.round(w['object_pose'], 4).tolist()} | {modes}")
+    return "\n".join(lines) + "\n"
+
+
+def atomic_write(path: str, data: bytes) -> None:
+    """Write a file so that it appears complete or not at all."""
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part", dir=d)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: str, obj: Any) -> None:
+    atomic_write(path, (json.dumps(obj, indent=1, allow_nan=True) + "\n").encode())

@@ -1,0 +1,291 @@
+"""The contact-mode RRT of the report's chapter 4 (algorithms 1 and 2).
+
+``plan_rrt(scenario, options)`` grows a tree of object poses from the start.
+Each iteration samples a pose (the goal with probability ``goal_bias``),
+takes the nearest tree node by (3.9), computes the direct body velocity
+(3.8) and, for every contact mode at that node, solves the force problem
+(3.21), the inverse configuration (3.15)-(3.16) and the velocity problem
+(3.25); a mode whose three answers are valid moves the object (3.26) and,
+when the new pose passes the validity check, adds a node and its edge.
+The path is found by Dijkstra on the tree.
+
+The option set named ``report`` is the report's planner as written (500
+nodes, goal bias 0.2, goal radius 0.2, w_r = 1, fixed increments, every
+mode tried). Two choices the report leaves open are made here and kept in
+``report``: the fixed increment is a step of ``step`` in the metric (3.9)
+(dt of (3.26) = step / |v_o|, capped at the sample), and a new pose is
+also checked for overlap at ``collision_substep`` intervals along the
+motion, so that consecutive waypoints never pass through an obstacle.
+"""
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable, Dict, List, Optional, Tuple
+
+import numpy as np
+
+from . import se2
+from .mechanics import DroneState, Mechanics, Modes, PoseState
+from .qp import QPSolver
+from .scenario import Scenario
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Options of the contact-mode RRT. ``PLANNERS`` holds the named sets."""
+    name: str = "report"
+    max_nodes: int = 500
+    goal_bias: float = 0.2
+    w_r: float = 1.0
+    step: float = 0.15
+    vb_time: float = 1.0
+    velocity_threshold: float = 1e-3
+    collision_substep: float = 0.05
+    qp_backend: str = "daqp"
+    dedupe_tolerance: float = 1e-6
+
+    def with_overrides(self, **kw) -> "PlannerOptions":
+        unknown = set(kw) - set(self.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"planner options: unknown {sorted(unknown)}")
+        return replace(self, **kw)
+
+
+PLANNERS: Dict[str, PlannerOptions] = {
+    "report": PlannerOptions(),
+}
+
+
+@dataclass
+class Node:
+    """A tree node: a pose and the edge from its parent (modes, drones, forces at the parent)."""
+    pose: np.ndarray
+    parent: Optional[int]
+    modes: Optional[Modes] = None
+    drones: Optional[DroneState] = None
+    forces: Optional[np.ndarray] = None
+    cost: float = 0.0
+
+
+@dataclass
+class PlanStats:
+    planning_time_s: float = 0.0
+    tree_nodes: int = 0
+    sampled_nodes: int = 0
+    path_nodes: int = 0
+    min_goal_distance: float = math.inf
+    qp_solves: int = 0
+    qp_seconds: float = 0.0
+
+
+@dataclass
+class TreeResult:
+    """What a planner run returns: the tree, the node path (ids), success, reason, stats."""
+    nodes: List[Node]
+    path: List[int]
+    success: bool
+    reason: str
+    stats: PlanStats
+    goal: np.ndarray
+    goal_radius: float
+    start: np.ndarray
+
+
+ProgressFn = Callable[[int, int, float], None]
+
+
+class RRT:
+    """Algorithm 1 ("expand") over one scenario with one option set."""
+
+    def __init__(self, scenario: Scenario, options: PlannerOptions, start, goal, goal_radius: float,
+                 seed: int = 0, mechanics: Optional[Mechanics] = None):
+        self.sc = scenario
+        self.opt = options
+        self.mech = mechanics or Mechanics(scenario, QPSolver(options.qp_backend))
+        self.start = np.array(start, float)
+        self.goal = np.array(goal, float)
+        self.goal_radius = float(goal_radius)
+        self.rng = np.random.default_rng(seed)
+        self.nodes: List[Node] = [Node(self.start.copy(), None)]
+        self._poses = np.zeros((max(16, options.max_nodes * 4), 3))
+        self._poses[0] = self.start
+        self.stats = PlanStats()
+
+    # ---------------------------------------------------------------- helpers
+    @property
+    def poses(self) -> np.ndarray:
+        return self._poses[:len(self.nodes)]
+
+    def sample(self) -> np.ndarray:
+        """generate-random-node: the goal with probability goal_bias, else uniform in the bounds."""
+        if self.rng.random() < self.opt.goal_bias:
+            return self.goal.copy()
+        (x0, x1), (y0, y1) = self.sc.bounds["x"], self.sc.bounds["y"]
+        return np.array([self.rng.uniform(x0, x1), self.rng.uniform(y0, y1), self.rng.uniform(-math.pi, math.pi)])
+
+    def nearest(self, q) -> int:
+        """find-closest-node by the distance (3.9)."""
+        return int(np.argmin(se2.distances(self.poses, q, self.opt.w_r)))
+
+    def add_node(self, node: Node) -> Optional[int]:
+        """Add a node unless one is already at the same pose (the report's tree is keyed by pose)."""
+        d = se2.distances(self.poses, node.pose, 1.0)
+        if d.min() < self.opt.dedupe_tolerance:
+            return None
+        if len(self.nodes) == len(self._poses):
+            self._poses = np.vstack([self._poses, np.zeros_like(self._poses)])
+        self._poses[len(self.nodes)] = node.pose
+        self.nodes.append(node)
+        return len(self.nodes) - 1
+
+    def twist_norm(self, v) -> float:
+        return math.hypot(v[0], v[1]) + self.opt.w_r * abs(v[2])
+
+    # ---------------------------------------------------------------- validity
+    def in_bounds(self, q) -> bool:
+        (x0, x1), (y0, y1) = self.sc.bounds["x"], self.sc.bounds["y"]
+        return x0 <= q[0] <= x1 and y0 <= q[1] <= y1
+
+    def motion_clear(self, q0, v, dt) -> bool:
+        """No overlap beyond max_penetration at the sub-steps of the motion q0 exp(t v), 0 < t < dt."""
+        length = self.twist_norm(v) * dt
+        k = int(math.ceil(length / self.opt.collision_substep))
+        for i in range(1, k):
+            q = se2.integrate(q0, v, dt * i / k)
+            if self.mech.detector.detect(q).max_depth > self.sc.max_penetration:
+                return False
+        return True
+
+    def check_validity(self, q_new) -> Optional[PoseState]:
+        """check-validity (algorithm 2): no overlap beyond the tolerance, and static feasibility with
+        every environment contact fixed and every cable strained. Returns the new pose's state."""
+        if not self.in_bounds(q_new):
+            return None
+        st = self.mech.state(q_new)
+        if st.max_depth > self.sc.max_penetration:
+            return None
+        if self.sc.require_contact and not st.env:
+            return None
+        if self.mech.solve_forces(st, self.mech.static_modes(st)) is None:
+            return None
+        return st
+
+    def move_object(self, q, v_o) -> Tuple[Optional[np.ndarray], float]:
+        """move-object (algorithm 2) with a fixed increment: returns (q_new or None, dt)."""
+        if np.max(np.abs(v_o)) < self.opt.velocity_threshold:
+            return None, 0.0
+        dt = min(self.opt.vb_time, self.opt.step / self.twist_norm(v_o))
+        q_new = se2.integrate(q, v_o, dt)
+        if not self.motion_clear(q, v_o, dt) or self.check_validity(q_new) is None:
+            return None, dt
+        return q_new, dt
+
+    # ---------------------------------------------------------------- algorithm 1
+    def extend(self, i_near: int, q_rand) -> List[int]:
+        """One iteration of algorithm 1's loop body from node i_near towards q_rand."""
+        near = self.nodes[i_near]
+        st = self.mech.state(near.pose)
+        v_d = se2.body_velocity(near.pose, q_rand, self.opt.vb_time)
+        added = []
+        previous = near.drones.positions if near.drones is not None else None
+        for modes in self.mech.modes(st):
+            lam = self.mech.solve_forces(st, modes)
+            if lam is None:
+                continue
+            ds = self.mech.drones(st, modes, lam, previous)
+            v_o = self.mech.solve_velocity(st, modes[:len(st.env)], v_d)
+            if not ds.valid or v_o is None:
+                continue
+            q_new, dt = self.move_object(near.pose, v_o)
+            if q_new is None:
+                continue
+            node = Node(q_new, i_near, modes, ds, lam, near.cost + self.twist_norm(v_o) * dt)
+            idx = self.add_node(node)
+            if idx is not None:
+                added.append(idx)
+        return added
+
+    def can_hold(self, idx: int) -> bool:
+        """A goal node must be a valid last waypoint: held motionless within the drone limits."""
+        node = self.nodes[idx]
+        previous = node.drones.positions if node.drones is not None else None
+        return self.mech.static_hold(self.mech.state(node.pose), previous) is not None
+
+    def run(self, time_limit: Optional[float] = None, progress: Optional[ProgressFn] = None,
+            should_stop: Optional[Callable[[], bool]] = None) -> TreeResult:
+        t0 = time.perf_counter()
+        solver = self.mech.solver
+        s0, sec0 = solver.stats.solves, solver.stats.seconds
+        goal_id = None
+        reason = "node limit reached"
+        best = se2.distance(self.start, self.goal, self.opt.w_r)
+        if best < self.goal_radius and self.can_hold(0):
+            goal_id, reason = 0, "goal reached"
+        last_report = 0.0
+        while goal_id is None and len(self.nodes) < self.opt.max_nodes:
+            if should_stop is not None and should_stop():
+                reason = "cancelled"
+                break
+            elapsed = time.perf_counter() - t0
+            if time_limit is not None and elapsed > time_limit:
+                reason = f"time limit of {time_limit:g} s reached"
+                break
+            q_rand = self.sample()
+            self.stats.sampled_nodes += 1
+            for idx in self.extend(self.nearest(q_rand), q_rand):
+                d = se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r)
+                best = min(best, d)
+                if goal_id is None and d < self.goal_radius and self.can_hold(idx):
+                    goal_id, reason = idx, "goal reached"
+            if progress is not None and (elapsed - last_report > 0.5 or goal_id is not None):
+                last_report = elapsed
+                progress(len(self.nodes), self.stats.sampled_nodes, best)
+        path = dijkstra_path(self.nodes, 0, goal_id) if goal_id is not None else []
+        st = self.stats
+        st.planning_time_s = time.perf_counter() - t0
+        st.tree_nodes = len(self.nodes)
+        st.path_nodes = len(path)
+        st.min_goal_distance = best
+        st.qp_solves = solver.stats.solves - s0
+        st.qp_seconds = solver.stats.seconds - sec0
+        return TreeResult(self.nodes, path, goal_id is not None, reason, st, self.goal, self.goal_radius,
+                          self.start)
+
+
+def dijkstra_path(nodes: List[Node], source: int, target: int) -> List[int]:
+    """Cheapest path from source to target over the tree's edges (weights: node cost increments)."""
+    adj: Dict[int, List[Tuple[int, float]]] = {}
+    for i, n in enumerate(nodes):
+        if n.parent is not None:
+            w = max(0.0, n.cost - nodes[n.parent].cost)
+            adj.setdefault(n.parent, []).append((i, w))
+            adj.setdefault(i, []).append((n.parent, w))
+    dist = {source: 0.0}
+    prev: Dict[int, int] = {}
+    heap = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u == target:
+            break
+        if d > dist.get(u, math.inf):
+            continue
+        for v, w in adj.get(u, []):
+            nd = d + w
+            if nd < dist.get(v, math.inf):
+                dist[v], prev[v] = nd, u
+                heapq.heappush(heap, (nd, v))
+    if target not in dist:
+        return []
+    path = [target]
+    while path[-1] != source:
+        path.append(prev[path[-1]])
+    return path[::-1]
+
+
+def make_planner(scenario: Scenario, options: PlannerOptions, start, goal, goal_radius: float, seed: int,
+                 mechanics: Optional[Mechanics] = None) -> RRT:
+    """The planner object for an option set."""
+    return RRT(scenario, options, start, goal, goal_radius, seed, mechanics)

@@ -1,0 +1,97 @@
+"""PNG pictures of a run: environment, tree, object, drones and cables, start and goal."""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from .mechanics import rotation
+
+
+def _object_outline(doc: dict, pose):
+    r = rotation(pose[2])
+    return [np.asarray(p) @ r.T + np.asarray(pose[:2]) for p in doc["object"]["polygons"]]
+
+
+def friction_color(mu: float, mu_max: float = 1.0):
+    """Blue (slippery) to red (rough), as the report's rugged surface zones."""
+    import matplotlib
+    return matplotlib.colormaps["coolwarm"](min(1.0, max(0.0, mu / mu_max)))
+
+
+def plot_plan(doc: dict, tree: Optional[dict], path: str, max_states: int = 8) -> None:
+    """Write a PNG of the plan document (and tree) to path."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    fig, ax = plt.subplots(figsize=(10, 5.5), dpi=110)
+    for shape in doc["environment"]:
+        v = np.asarray(shape["vertices"])
+        ax.add_patch(Polygon(v, closed=True, fc=friction_color(shape["friction"]), ec="k", lw=0.8, alpha=0.55))
+        c = v.mean(axis=0)
+        ax.text(c[0], min(v[:, 1].max() - 0.12, c[1] + 0.3), f"{shape['name']}\nmu={shape['friction']:g}",
+                ha="center", va="top", fontsize=7)
+    if tree:
+        poses = {n["id"]: n["pose"] for n in tree["nodes"]}
+        for n in tree["nodes"]:
+            if n["parent"] is not None:
+                a, b = poses[n["parent"]], n["pose"]
+                ax.plot([a[0], b[0]], [a[1], b[1]], color="0.6", lw=0.5, zorder=1)
+        pts = np.array([n["pose"][:2] for n in tree["nodes"]])
+        ax.scatter(pts[:, 0], pts[:, 1], s=2, color="0.45", zorder=2)
+    req = doc["request"]
+    for pose, color, label in ((req["start"], "tab:blue", "start"), (req["goal"], "tab:green", "goal")):
+        for poly in _object_outline(doc, pose):
+            ax.add_patch(Polygon(poly, closed=True, fc="none", ec=color, lw=2.0, ls="--", zorder=3, label=label))
+    wps = doc["waypoints"]
+    if wps:
+        obj_path = np.array([w["object_pose"] for w in wps])
+        ax.plot(obj_path[:, 0], obj_path[:, 1], color="tab:orange", lw=1.8, zorder=4, label="object path")
+        picks = np.unique(np.linspace(0, len(wps) - 1, min(max_states, len(wps))).round().astype(int))
+        cmap = matplotlib.colormaps["viridis"]
+        for j, k in enumerate(picks):
+            w = wps[k]
+            col = cmap(j / max(1, len(picks) - 1))
+            for poly in _object_outline(doc, w["object_pose"]):
+                ax.add_patch(Polygon(poly, closed=True, fc=col, ec="k", lw=0.6, alpha=0.35, zorder=5))
+            for c in w["contacts"]:
+                if c["type"] == "attachment":
+                    d = w["drone_positions"][c["drone"]]
+                    ls = "-" if c["mode"] == "strained" else ":"
+                    ax.plot([c["point"][0], d[0]], [c["point"][1], d[1]], color="k", lw=0.9, ls=ls, zorder=6)
+                    ax.plot(d[0], d[1], marker="^", color=col, mec="k", ms=7, zorder=7)
+                else:
+                    f = np.asarray(c["force"]) * 0.03
+                    if np.linalg.norm(f) > 1e-6:
+                        ax.arrow(c["point"][0], c["point"][1], f[0], f[1], width=0.008, color="crimson", zorder=7)
+        for j in range(len(doc["drones"])):
+            dp = np.array([w["drone_positions"][j] for w in wps])
+            ax.plot(dp[:, 0], dp[:, 1], lw=0.8, ls="-.", zorder=4, label=f"{doc['drones'][j]['name']} path")
+    s = doc["stats"]
+    ax.set_title(f"{doc['scenario']} variant {doc['variant']} ({doc.get('planner', '')}): "
+                 f"{'solved' if doc['success'] else 'not solved'} in {s['planning_time_s']:.2f} s, "
+                 f"{s['tree_nodes']} nodes, {s['path_nodes']} in path", fontsize=10)
+    ax.set_aspect("equal")
+    allv = np.vstack([np.asarray(e["vertices"]) for e in doc["environment"]])
+    ax.set_xlim(allv[:, 0].min(), allv[:, 0].max())
+    ax.set_ylim(-0.6, max(4.0, (np.array([w["drone_positions"] for w in wps])[..., 1].max() + 0.3) if wps else 4.0))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    handles, labels = ax.get_legend_handles_labels()
+    uniq = dict(zip(labels, handles))
+    ax.legend(uniq.values(), uniq.keys(), loc="upper right", fontsize=7)
+    fig.tight_layout()
+    import os
+    import tempfile
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(suffix=".png", dir=d)
+    os.close(fd)
+    try:
+        fig.savefig(tmp)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)

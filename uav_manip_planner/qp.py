@@ -1,0 +1,129 @@
+"""Quadratic programs of the form used by (3.21) and (3.25).
+
+    min 1/2 x^T H x + g^T x   s.t.  A x = b,  C x >= l
+
+Backends:
+- ``daqp`` (the default, on the hot path): DAQP's dual active-set solver,
+  called directly. It proves infeasibility exactly and fast, which matters
+  here because most mode combinations are infeasible.
+- ``proxsuite``: dense ProxQP, one solver object kept per problem shape and
+  updated. Measured on this project's problems: 25-40 us on a feasible QP,
+  but up to 4 s to declare a one-variable infeasible problem infeasible
+  (DAQP: 5-13 us), so it is capped at ``PROXSUITE_MAX_ITER`` iterations.
+- ``qpsolvers:<name>``: any solver qpsolvers knows, for portability and
+  cross-checks.
+Every result is checked: the solver status, and the constraint residuals
+against :data:`FEASIBILITY_TOL`; an unsolved problem returns None.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Tuple
+
+import numpy as np
+
+FEASIBILITY_TOL = 1e-6
+PROXSUITE_MAX_ITER = 300
+BACKENDS = ("daqp", "proxsuite", "qpsolvers:<solver>")
+
+
+@dataclass
+class QPStats:
+    """Counts and time of QP solves (the benchmark reports microseconds per QP)."""
+    solves: int = 0
+    seconds: float = 0.0
+
+
+@dataclass
+class QPSolver:
+    """A QP backend with a cache of problem objects by shape."""
+    backend: str = "daqp"
+    stats: QPStats = field(default_factory=QPStats)
+    _cache: Dict[Tuple[int, int, int], object] = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        if self.backend not in ("daqp", "proxsuite") and not self.backend.startswith("qpsolvers:"):
+            raise ValueError(f"QP backend {self.backend!r}: use one of {', '.join(BACKENDS)}")
+        if self.backend.startswith("qpsolvers:"):
+            import qpsolvers
+            name = self.backend.split(":", 1)[1]
+            if name not in qpsolvers.available_solvers:
+                raise ValueError(f"QP backend {self.backend!r}: solver not installed "
+                                 f"(available: {', '.join(qpsolvers.available_solvers)})")
+
+    def solve(self, H, g, A=None, b=None, C=None, l=None) -> Optional[np.ndarray]:
+        """Solve the QP; None when the solver fails or the result violates a constraint.
+
+        The equalities are eliminated first: x = x0 + N z with x0 the least-squares
+        solution of A x = b and N a basis of A's null space (SVD). Redundant or
+        contradictory equality rows, which the mode constraints produce (collinear
+        contacts, zeroed forces), then cost nothing; an inconsistent system is
+        infeasible at once, and the solver sees only inequalities in z.
+        """
+        import time
+        t0 = time.perf_counter()
+        try:
+            x = self._solve_reduced(H, g, A, b, C, l)
+        finally:
+            self.stats.solves += 1
+            self.stats.seconds += time.perf_counter() - t0
+        if x is None or not np.all(np.isfinite(x)):
+            return None
+        if A is not None and len(b) and np.max(np.abs(A @ x - b)) > FEASIBILITY_TOL:
+            return None
+        if C is not None and len(l) and np.min(C @ x - l) < -FEASIBILITY_TOL:
+            return None
+        return x
+
+    def _solve_reduced(self, H, g, A, b, C, l):
+        if A is None or A.shape[0] == 0:
+            return self._solve(H, g, None, None, C, l)
+        u, sv, vt = np.linalg.svd(A)
+        rank = int(np.sum(sv > 1e-10 * max(1.0, sv[0])))
+        x0 = vt[:rank].T @ ((u[:, :rank].T @ b) / sv[:rank])
+        if np.max(np.abs(A @ x0 - b)) > FEASIBILITY_TOL:
+            return None
+        N = vt[rank:].T
+        if N.shape[1] == 0:
+            return x0
+        Cz = None if C is None or C.shape[0] == 0 else C @ N
+        lz = None if Cz is None else l - C @ x0
+        z = self._solve(N.T @ H @ N, N.T @ (H @ x0 + g), None, None, Cz, lz)
+        return None if z is None else x0 + N @ z
+
+    def _solve(self, H, g, A, b, C, l):
+        n = H.shape[0]
+        ne = 0 if A is None else A.shape[0]
+        ni = 0 if C is None else C.shape[0]
+        if self.backend == "daqp":
+            import daqp
+            if ni == 0:
+                return np.linalg.solve(H, -g)
+            x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(H, float), np.ascontiguousarray(g, float),
+                                           np.ascontiguousarray(C, float), np.full(ni, 1e30),
+                                           np.ascontiguousarray(l, float))
+            return np.asarray(x) if exitflag >= 1 else None
+        if self.backend == "proxsuite":
+            from proxsuite import proxqp
+            key = (n, ne, ni)
+            qp = self._cache.get(key)
+            u = None if ni == 0 else np.full(ni, np.inf)
+            args = (H, g, A if ne else None, b if ne else None, C if ni else None, l if ni else None, u)
+            if qp is None:
+                qp = proxqp.dense.QP(n, ne, ni)
+                qp.settings.eps_abs = 1e-9
+                qp.settings.eps_rel = 0.0
+                qp.settings.max_iter = PROXSUITE_MAX_ITER
+                qp.settings.initial_guess = proxqp.InitialGuess.NO_INITIAL_GUESS
+                qp.init(*args)
+                self._cache[key] = qp
+            else:
+                qp.update(*args)
+            qp.solve()
+            if qp.results.info.status != proxqp.PROXQP_SOLVED:
+                return None
+            return np.array(qp.results.x)
+        import qpsolvers
+        solver = self.backend.split(":", 1)[1]
+        return qpsolvers.solve_qp(H, g, G=None if ni == 0 else -C, h=None if ni == 0 else -l,
+                                  A=A if ne else None, b=b if ne else None, solver=solver)

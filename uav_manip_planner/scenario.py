@@ -1,0 +1,331 @@
+"""Scenario data: environment, manipulable object, drones, variants.
+
+Scenarios are YAML data in ``scenarios/`` (DESIGN.md): ``library.yaml`` holds
+the shared environments, objects and drone models (report section 4.1.2-4.1.4),
+and each other file one scenario with its variants (section 4.1.7). A scenario
+may name library entries or define them inline. Loading validates every field
+and fails with one :class:`ScenarioError` naming the file, the field and the
+value.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import yaml
+
+ENV_MODES = ("fixed", "separate", "right-slide", "left-slide")
+ATT_MODES = ("strained", "loose")
+
+
+class ScenarioError(ValueError):
+    """A scenario file, or a scenario request, is malformed."""
+
+
+@dataclass
+class EnvironmentShape:
+    """A static convex polygon of the environment (world frame) with its friction mu_env."""
+    name: str
+    friction: float
+    vertices: np.ndarray  # (k, 2), counter-clockwise
+
+
+@dataclass
+class Drone:
+    """A point drone (section 3.2.3) hanging its cable from an attachment point of the object."""
+    name: str
+    mass: float
+    max_thrust: float
+    max_tilt: float
+    cable_length: float
+    attachment: np.ndarray  # body frame point
+    normal: np.ndarray  # body frame unit normal into the object at the attachment
+
+
+@dataclass
+class ManipulableObject:
+    """Rigid object of one or more convex polygons (body frame), homogeneous density."""
+    name: str
+    mass: float
+    friction: float
+    polygons: List[np.ndarray]
+    com: np.ndarray
+
+
+@dataclass
+class Scenario:
+    """One variant of a scenario: everything a planning problem needs."""
+    name: str
+    variant: str
+    description: str
+    environment_name: str
+    environment: List[EnvironmentShape]
+    obj: ManipulableObject
+    drones: List[Drone]
+    start: np.ndarray
+    goal: np.ndarray
+    bounds: Dict[str, Tuple[float, float]]
+    goal_radius: float = 0.2
+    gravity: float = 9.81
+    max_penetration: float = 0.01
+    env_modes: Tuple[str, ...] = ENV_MODES
+    require_contact: bool = False
+    source: str = ""
+    options: Dict[str, Any] = field(default_factory=dict)
+
+
+def scenario_dirs() -> List[str]:
+    """Folders searched for scenario names: $UAV_MANIP_SCENARIOS, the source tree, the installed share."""
+    dirs = []
+    env = os.environ.get("UAV_MANIP_SCENARIOS")
+    if env:
+        dirs.extend(env.split(os.pathsep))
+    here = os.path.dirname(os.path.abspath(__file__))
+    dirs.append(os.path.join(os.path.dirname(here), "scenarios"))
+    import sys
+    dirs.append(os.path.join(sys.prefix, "share", "uav_manip_planner", "scenarios"))
+    try:  # a sourced ROS workspace
+        for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+            if prefix:
+                dirs.append(os.path.join(prefix, "share", "uav_manip_planner", "scenarios"))
+    except Exception:  # pragma: no cover - environment without the variable
+        pass
+    return [d for d in dirs if os.path.isdir(d)]
+
+
+def _scenario_files() -> Dict[str, str]:
+    found: Dict[str, str] = {}
+    for d in scenario_dirs():
+        for fn in sorted(os.listdir(d)):
+            if fn.endswith(".yaml") and fn != "library.yaml":
+                found.setdefault(fn[:-5], os.path.join(d, fn))
+    return found
+
+
+def list_variants() -> List[Tuple[str, str]]:
+    """Every (scenario, variant) pair of the scenario files found, in file order."""
+    out = []
+    for name, path in _scenario_files().items():
+        data = _read_yaml(path)
+        for variant in _get(data, "variants", dict, path):
+            out.append((name, str(variant)))
+    return out
+
+
+def resolve(name_or_path: str) -> str:
+    """A scenario name (file in a scenario folder) or a path -> the file path."""
+    if os.path.isfile(name_or_path):
+        return os.path.abspath(name_or_path)
+    files = _scenario_files()
+    if name_or_path in files:
+        return files[name_or_path]
+    raise ScenarioError(
+        f"scenario {name_or_path!r}: no such file and no scenario of that name "
+        f"(known: {', '.join(sorted(files)) or 'none'})")
+
+
+def load_scenario(name_or_path: str, variant: str = "1") -> Scenario:
+    """Load and validate one variant of a scenario (a name or a YAML path)."""
+    path = resolve(str(name_or_path))
+    data = _read_yaml(path)
+    lib_path = os.path.join(os.path.dirname(path), "library.yaml")
+    lib = _read_yaml(lib_path) if os.path.isfile(lib_path) else {}
+    return _build(data, lib, path, lib_path, str(variant))
+
+
+# --------------------------------------------------------------------------- parsing
+
+def _read_yaml(path: str) -> dict:
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: top level: {type(data).__name__}: must be a mapping")
+    return data
+
+
+def _get(d: dict, key: str, kind, path: str, where: str = "", default: Any = ...):
+    fieldname = f"{where}{key}"
+    if key not in d:
+        if default is not ...:
+            return default
+        raise ScenarioError(f"{path}: {fieldname}: missing")
+    value = d[key]
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    if float in kinds and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        names = "/".join(k.__name__ for k in kinds)
+        raise ScenarioError(f"{path}: {fieldname}: {value!r}: must be {names}")
+    return value
+
+
+def _number(d, key, path, where, lo=None, lo_open=False, default: Any = ...) -> float:
+    v = _get(d, key, float, path, where, default)
+    if not math.isfinite(v):
+        raise ScenarioError(f"{path}: {where}{key}: {v!r}: must be finite")
+    if lo is not None and (v < lo or (lo_open and v <= lo)):
+        rel = ">" if lo_open else ">="
+        raise ScenarioError(f"{path}: {where}{key}: {v!r}: must be {rel} {lo}")
+    return v
+
+
+def _vector(value, n: int, path: str, fieldname: str) -> np.ndarray:
+    ok = isinstance(value, (list, tuple)) and len(value) == n and all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value)
+    if not ok:
+        raise ScenarioError(f"{path}: {fieldname}: {value!r}: must be a list of {n} finite numbers")
+    return np.array(value, dtype=float)
+
+
+def _polygon(value, path: str, fieldname: str) -> np.ndarray:
+    if not isinstance(value, list) or len(value) < 3:
+        raise ScenarioError(f"{path}: {fieldname}: {value!r}: must be a list of at least 3 [x, y] vertices")
+    pts = np.array([_vector(v, 2, path, f"{fieldname}[{i}]") for i, v in enumerate(value)])
+    area2 = float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
+    if abs(area2) < 1e-12:
+        raise ScenarioError(f"{path}: {fieldname}: {value!r}: polygon has zero area")
+    if area2 < 0:
+        pts = pts[::-1].copy()
+    e = np.roll(pts, -1, axis=0) - pts
+    cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
+    if np.any(cross < -1e-12):
+        raise ScenarioError(f"{path}: {fieldname}: {value!r}: polygon is not convex")
+    return pts
+
+
+def polygon_centroid_area(poly: np.ndarray) -> Tuple[np.ndarray, float]:
+    """Area centroid and area of a counter-clockwise polygon."""
+    x, y = poly[:, 0], poly[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = 0.5 * float(cross.sum())
+    c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+    return c, area
+
+
+def point_in_polygon(p, poly: np.ndarray, tol: float = 0.0) -> bool:
+    """True when p lies inside the convex counter-clockwise polygon, or within tol of it."""
+    e = np.roll(poly, -1, axis=0) - poly
+    r = np.asarray(p, float) - poly
+    cross = e[:, 0] * r[:, 1] - e[:, 1] * r[:, 0]
+    return bool(np.all(cross / np.hypot(e[:, 0], e[:, 1]) >= -tol))
+
+
+def _entry(data: dict, lib: dict, key: str, section: str, path: str, lib_path: str):
+    value = data.get(key, ...)
+    if value is ...:
+        raise ScenarioError(f"{path}: {key}: missing")
+    if isinstance(value, str):
+        table = lib.get(section, {}) if isinstance(lib, dict) else {}
+        if value not in table:
+            raise ScenarioError(f"{path}: {key}: {value!r}: not defined in {lib_path} ({section})")
+        return value, table[value], lib_path, f"{section}.{value}."
+    if isinstance(value, dict):
+        return value.get("name", key), value, path, f"{key}."
+    raise ScenarioError(f"{path}: {key}: {value!r}: must be a name or a mapping")
+
+
+def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Scenario:
+    name = _get(data, "name", str, path)
+    env_name, env_data, env_path, env_where = _entry(data, lib, "environment", "environments", path, lib_path)
+    shapes_data = _get(env_data, "shapes", list, env_path, env_where)
+    environment = []
+    for i, s in enumerate(shapes_data):
+        w = f"{env_where}shapes[{i}]."
+        if not isinstance(s, dict):
+            raise ScenarioError(f"{env_path}: {w[:-1]}: {s!r}: must be a mapping")
+        environment.append(EnvironmentShape(
+            name=_get(s, "name", str, env_path, w),
+            friction=_number(s, "friction", env_path, w, lo=0.0),
+            vertices=_polygon(_get(s, "vertices", list, env_path, w), env_path, w + "vertices")))
+
+    obj_name, obj_data, obj_path, obj_where = _entry(data, lib, "object", "objects", path, lib_path)
+    polys = _get(obj_data, "polygons", list, obj_path, obj_where)
+    if not polys:
+        raise ScenarioError(f"{obj_path}: {obj_where}polygons: []: needs at least one polygon")
+    polygons = [_polygon(p, obj_path, f"{obj_where}polygons[{i}]") for i, p in enumerate(polys)]
+    cas = [polygon_centroid_area(p) for p in polygons]
+    total = sum(a for _, a in cas)
+    com = sum(c * a for c, a in cas) / total
+    obj = ManipulableObject(
+        name=str(obj_name), mass=_number(obj_data, "mass", obj_path, obj_where, lo=0.0, lo_open=True),
+        friction=_number(obj_data, "friction", obj_path, obj_where, lo=0.0), polygons=polygons, com=com)
+
+    models = lib.get("drone_models", {}) if isinstance(lib, dict) else {}
+    drones_data = _get(data, "drones", list, path)
+    if not drones_data:
+        raise ScenarioError(f"{path}: drones: []: needs at least one drone")
+    drones = []
+    for i, dd in enumerate(drones_data):
+        w = f"drones[{i}]."
+        if not isinstance(dd, dict):
+            raise ScenarioError(f"{path}: drones[{i}]: {dd!r}: must be a mapping")
+        merged = dict(dd)
+        dpath, dwhere = path, w
+        if "model" in dd:
+            model = _get(dd, "model", str, path, w)
+            if model not in models:
+                raise ScenarioError(f"{path}: {w}model: {model!r}: not defined in {lib_path} (drone_models)")
+            merged = {**models[model], **dd}
+        att = _vector(_get(merged, "attachment", list, dpath, dwhere), 2, dpath, dwhere + "attachment")
+        if not any(point_in_polygon(att, p, tol=1e-6) for p in polygons):
+            raise ScenarioError(f"{path}: {w}attachment: {att.tolist()!r}: outside the object")
+        normal = _vector(merged.get("normal", [0.0, -1.0]), 2, dpath, dwhere + "normal")
+        if np.linalg.norm(normal) < 1e-9:
+            raise ScenarioError(f"{path}: {w}normal: {normal.tolist()!r}: must be non-zero")
+        drones.append(Drone(
+            name=_get(merged, "name", str, dpath, dwhere),
+            mass=_number(merged, "mass", dpath, dwhere, lo=0.0),
+            max_thrust=_number(merged, "max_thrust", dpath, dwhere, lo=0.0, lo_open=True),
+            max_tilt=_number(merged, "max_tilt", dpath, dwhere, lo=0.0, lo_open=True),
+            cable_length=_number(merged, "cable_length", dpath, dwhere, lo=0.0, lo_open=True),
+            attachment=att, normal=normal / np.linalg.norm(normal)))
+    names = [d.name for d in drones]
+    if len(set(names)) != len(names):
+        raise ScenarioError(f"{path}: drones: {names!r}: drone names must be unique")
+
+    bounds_data = _get(data, "bounds", dict, path)
+    bounds = {}
+    for axis in ("x", "y"):
+        lo_hi = _vector(_get(bounds_data, axis, list, path, "bounds."), 2, path, f"bounds.{axis}")
+        if lo_hi[0] >= lo_hi[1]:
+            raise ScenarioError(f"{path}: bounds.{axis}: {lo_hi.tolist()!r}: lower bound must be below upper")
+        bounds[axis] = (float(lo_hi[0]), float(lo_hi[1]))
+
+    variants = _get(data, "variants", dict, path)
+    key = next((k for k in variants if str(k) == variant), None)
+    if key is None:
+        raise ScenarioError(
+            f"{path}: variants: {variant!r}: no such variant (known: {', '.join(str(k) for k in variants)})")
+    v = variants[key]
+    w = f"variants.{variant}."
+    if not isinstance(v, dict):
+        raise ScenarioError(f"{path}: variants.{variant}: {v!r}: must be a mapping")
+    env_modes = tuple(_get(v, "env_modes", list, path, w, default=list(ENV_MODES)))
+    for m in env_modes:
+        if m not in ENV_MODES:
+            raise ScenarioError(f"{path}: {w}env_modes: {m!r}: unknown mode (known: {', '.join(ENV_MODES)})")
+    start = _vector(_get(v, "start", list, path, w), 3, path, w + "start")
+    goal = _vector(_get(v, "goal", list, path, w), 3, path, w + "goal")
+    for label, q in (("start", start), ("goal", goal)):
+        if not (bounds["x"][0] <= q[0] <= bounds["x"][1] and bounds["y"][0] <= q[1] <= bounds["y"][1]):
+            raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: outside the bounds {bounds!r}")
+    options = _get(v, "options", dict, path, w, default={})
+    return Scenario(
+        name=name, variant=variant, description=str(v.get("description", "")).strip(),
+        environment_name=str(env_name), environment=environment, obj=obj, drones=drones,
+        start=start, goal=goal, bounds=bounds,
+        goal_radius=_number(v, "goal_radius", path, w, lo=0.0, lo_open=True,
+                            default=_number(data, "goal_radius", path, "", lo=0.0, lo_open=True, default=0.2)),
+        gravity=_number(data, "gravity", path, "", lo=0.0, default=9.81),
+        max_penetration=_number(data, "max_penetration", path, "", lo=0.0, default=0.01),
+        env_modes=env_modes, require_contact=_get(v, "require_contact", bool, path, w, default=False),
+        source=path, options=dict(options))
