@@ -184,14 +184,18 @@ class RRT:
         return q_new, dt
 
     # ---------------------------------------------------------------- algorithm 1
-    def extend(self, i_near: int, q_rand) -> List[int]:
-        """One iteration of algorithm 1's loop body from node i_near towards q_rand."""
+    def extend(self, i_near: int, q_rand, deadline: Optional[Callable[[], bool]] = None) -> List[int]:
+        """One iteration of algorithm 1's loop body from node i_near towards q_rand.
+
+        ``deadline()`` returning True stops the loop over the modes early (time limit, cancel)."""
         near = self.nodes[i_near]
         st = self.mech.state(near.pose)
         v_d = se2.body_velocity(near.pose, q_rand, self.opt.vb_time)
         added = []
         previous = near.drones.positions if near.drones is not None else None
         for modes in self.mech.modes(st):
+            if deadline is not None and deadline():
+                break
             lam = self.mech.solve_forces(st, modes)
             if lam is None:
                 continue
@@ -225,17 +229,23 @@ class RRT:
         if best < self.goal_radius and self.can_hold(0):
             goal_id, reason = 0, "goal reached"
         last_report = 0.0
-        while goal_id is None and len(self.nodes) < self.opt.max_nodes:
+        stop = {"reason": None}
+
+        def deadline() -> bool:
             if should_stop is not None and should_stop():
-                reason = "cancelled"
+                stop["reason"] = "cancelled"
+            elif time_limit is not None and time.perf_counter() - t0 > time_limit:
+                stop["reason"] = f"time limit of {time_limit:g} s reached"
+            return stop["reason"] is not None
+
+        while goal_id is None and len(self.nodes) < self.opt.max_nodes:
+            if deadline():
+                reason = stop["reason"]
                 break
             elapsed = time.perf_counter() - t0
-            if time_limit is not None and elapsed > time_limit:
-                reason = f"time limit of {time_limit:g} s reached"
-                break
             q_rand = self.sample()
             self.stats.sampled_nodes += 1
-            for idx in self.extend(self.nearest(q_rand), q_rand):
+            for idx in self.extend(self.nearest(q_rand), q_rand, deadline):
                 d = se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r)
                 best = min(best, d)
                 if goal_id is None and d < self.goal_radius and self.can_hold(idx):

@@ -1,0 +1,234 @@
+"""``uav-manip-bench``: run scenario variants over seeds and planners; the report's tables side by side.
+
+Every run's plan is written to ``OUT/plans/`` and re-checked against the plan
+contract (``check.check_plan``). ``summary.json`` has a row per run,
+``summary.md`` a table per variant with the report's columns (successes,
+runtime, nodes in tree, nodes in path, sampled nodes, min distance to goal)
+beside the report's own numbers, and, when several planners ran, their
+comparison (median and 90th-percentile time, QP solves and microseconds per
+QP, speed-up on seeds both solve, drone effort and path length);
+``summary.png`` charts it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Dict, List, Optional
+
+import numpy as np
+
+# The report's tables 5.1-5.11 (averages over 5 runs). None: not given.
+# (successes, runtime_s, tree_nodes, path_nodes, sampled_nodes, min_goal_distance)
+REPORT = {
+    ("square_on_surface", "1"): ("5/5", 6.572, 97, 25, 77, 0.191),
+    ("square_on_surface", "2"): ("0/5", None, None, None, None, 0.275),
+    ("square_on_surface", "2-on-surface"): ("4/5", 8.879, 95, 29, 64, 0.151),
+    ("square_on_surface", "3"): ("5/5", 5.415, 88, 27, 80, 0.188),
+    ("square_over_hill", "1"): ("5/5", 88.53, 306, 62, 403, 0.190),
+    ("square_over_bump", "1"): ("2/5", 140.21, 490, 40, 415, 0.315),
+    ("slide_square_on_rugged_surface", "1"): ("solved (lifted), no table", None, None, None, None, None),
+    ("slide_square_on_rugged_surface", "1-on-surface"): ("5/5", 57.33, 57, 21, 96, 0.135),
+    ("square_with_single_drone", "1"): ("5/5", 14.54, 163, 14, 77, 0.159),
+    ("square_with_single_drone", "2"): ("4/5", 6.853, 113, 22, 57, 0.106),
+    ("square_with_single_drone", "3"): ("0/5", 37.39, 501, None, 318, 1.669),
+    ("square_with_single_drone", "4"): ("5/5", 4.443, 30, 30, 167, 0.192),
+    ("square_with_single_drone", "5"): ("0/5", float("inf"), 1, None, float("inf"), 5.565),
+}
+
+
+def run_one(job: dict) -> dict:
+    """One planning run (in a worker process): plan, write and check the plan, return the row."""
+    from . import api
+    from .check import check_plan
+    from .plan_io import write_json
+    t0 = time.perf_counter()
+    r = api.plan(job["scenario"], job["variant"], planner=job["planner"], seed=job["seed"],
+                 time_limit=job["time_limit"])
+    wall = time.perf_counter() - t0
+    path = os.path.join(job["out"], "plans", f"{job['scenario']}-{job['variant']}-{job['planner']}-{job['seed']}.json")
+    write_json(path, r.document)
+    s = r.document["stats"]
+    violations = check_plan(r.document)
+    return {"scenario": job["scenario"], "variant": job["variant"], "planner": job["planner"], "seed": job["seed"],
+            "success": r.success, "reason": r.reason, "planning_time_s": s["planning_time_s"], "wall_time_s": wall,
+            "tree_nodes": s["tree_nodes"], "path_nodes": s["path_nodes"], "sampled_nodes": s["sampled_nodes"],
+            "min_goal_distance": s["min_goal_distance"], "qp_solves": s["qp_solves"], "qp_time_s": s["qp_time_s"],
+            "effort": s.get("effort"), "drone_path_length": s.get("drone_path_length"),
+            "max_drone_jump": s.get("max_drone_jump"), "valid": not violations,
+            "violations": violations[:5], "plan_file": os.path.relpath(path, job["out"])}
+
+
+def _fmt(x, nd=3):
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    if isinstance(x, float) and not np.isfinite(x):
+        return "Inf"
+    return f"{x:.{nd}g}" if isinstance(x, float) else str(x)
+
+
+def _mean(rows, key, only_success=False):
+    vals = [r[key] for r in rows if r[key] is not None and (r["success"] or not only_success)]
+    return statistics.fmean(vals) if vals else None
+
+
+def _pct(rows, key, p):
+    vals = [r[key] for r in rows if r["success"]]
+    return float(np.percentile(vals, p)) if vals else None
+
+
+def summarize(rows: List[dict], planners: List[str]) -> str:
+    """The markdown tables of summary.md."""
+    keys = []
+    for r in rows:
+        k = (r["scenario"], r["variant"])
+        if k not in keys:
+            keys.append(k)
+    out = ["# Benchmark", "",
+           "Averages over the seeds as in the report's tables 5.1-5.11: runtime, nodes in path and min distance",
+           "over the successful runs (all runs where none succeeded); nodes in tree and sampled nodes over all runs.",
+           "'report (paper)' rows are the report's own numbers (5 runs, its machine and its geometry).", ""]
+    out.append("| scenario | variant | planner | successes | runtime [s] | nodes in tree | nodes in path | "
+               "sampled nodes | min distance to goal | valid plans |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|")
+    for k in keys:
+        rep = REPORT.get(k)
+        if rep:
+            out.append(f"| {k[0]} | {k[1]} | report (paper) | {rep[0]} | " + " | ".join(_fmt(x) for x in rep[1:])
+                       + " | - |")
+        for p in planners:
+            rs = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p]
+            if not rs:
+                continue
+            ok = [r for r in rs if r["success"]]
+            base = ok or rs
+            out.append(f"| {k[0]} | {k[1]} | {p} | {len(ok)}/{len(rs)} | {_fmt(_mean(base, 'planning_time_s'))} | "
+                       f"{_fmt(_mean(rs, 'tree_nodes'))} | {_fmt(_mean(ok, 'path_nodes')) if ok else '-'} | "
+                       f"{_fmt(_mean(rs, 'sampled_nodes'))} | {_fmt(_mean(base, 'min_goal_distance'))} | "
+                       f"{sum(r['valid'] for r in rs)}/{len(rs)} |")
+    out += ["", "## Planners compared", "",
+            "Median and 90th percentile of planning time over successful runs; QP solves per run and microseconds",
+            "per QP over all runs; effort (integral of thrust norm along the path) and drone path length over",
+            "successful runs. Speed-up: median over the seeds both planners solve of (time of the first planner /",
+            "time of this one), measured in the same benchmark run.", ""]
+    out.append("| scenario | variant | planner | successes | median time [s] | p90 time [s] | QP solves | us per QP | "
+               "speed-up | effort | drone path length [m] |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    base_p = planners[0]
+    for k in keys:
+        for p in planners:
+            rs = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p]
+            if not rs:
+                continue
+            ok = [r for r in rs if r["success"]]
+            qps = sum(r["qp_solves"] for r in rs)
+            us = 1e6 * sum(r["qp_time_s"] for r in rs) / qps if qps else None
+            speed = "-"
+            if p != base_p:
+                base = {r["seed"]: r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == base_p}
+                ratios = [base[r["seed"]]["planning_time_s"] / r["planning_time_s"] for r in ok
+                          if r["seed"] in base and base[r["seed"]]["success"] and r["planning_time_s"] > 0]
+                speed = f"{statistics.median(ratios):.1f}x ({len(ratios)})" if ratios else "-"
+            out.append(f"| {k[0]} | {k[1]} | {p} | {len(ok)}/{len(rs)} | {_fmt(_pct(rs, 'planning_time_s', 50))} | "
+                       f"{_fmt(_pct(rs, 'planning_time_s', 90))} | {_fmt(qps / len(rs), 4)} | {_fmt(us)} | {speed} | "
+                       f"{_fmt(_mean(ok, 'effort'))} | {_fmt(_mean(ok, 'drone_path_length'))} |")
+    return "\n".join(out) + "\n"
+
+
+def chart(rows: List[dict], planners: List[str], path: str) -> None:
+    """A PNG: successes and median planning time per variant and planner."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    keys = []
+    for r in rows:
+        k = (r["scenario"], r["variant"])
+        if k not in keys:
+            keys.append(k)
+    fig, axes = plt.subplots(2, 1, figsize=(12, 7), sharex=True)
+    width = 0.8 / max(1, len(planners))
+    x = np.arange(len(keys))
+    for i, p in enumerate(planners):
+        succ, med = [], []
+        for k in keys:
+            rs = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p]
+            succ.append(100.0 * sum(r["success"] for r in rs) / len(rs) if rs else 0)
+            med.append(_pct(rs, "planning_time_s", 50) or np.nan)
+        axes[0].bar(x + i * width, succ, width, label=p)
+        axes[1].bar(x + i * width, med, width, label=p)
+    axes[0].set_ylabel("success [%]")
+    axes[1].set_ylabel("median planning time [s]")
+    axes[1].set_yscale("log")
+    axes[1].set_xticks(x + width * (len(planners) - 1) / 2)
+    axes[1].set_xticklabels([f"{k[0]}\n{k[1]}" for k in keys], rotation=60, ha="right", fontsize=7)
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    from . import api
+    from .planner import PLANNERS
+    p = argparse.ArgumentParser(prog="uav-manip-bench", description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    p.add_argument("--planner", default="report", help=f"comma-separated planners ({', '.join(PLANNERS)})")
+    p.add_argument("--variants", nargs="*", default=None,
+                   help="SCENARIO or SCENARIO:VARIANT items (default: every variant of --list)")
+    p.add_argument("--time-limit", type=float, default=60.0, help="per run, s (default 60)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
+    p.add_argument("--out", default="results/bench", help="output folder")
+    args = p.parse_args(argv)
+    planners = [x for x in args.planner.split(",") if x]
+    bad = [x for x in planners if x not in PLANNERS]
+    if bad or args.seeds < 1:
+        print(f"uav-manip-bench: error: --planner {bad}: unknown (known: {', '.join(PLANNERS)})" if bad else
+              "uav-manip-bench: error: --seeds must be >= 1", file=sys.stderr)
+        return 2
+    every = api.list_variants()
+    if args.variants:
+        chosen = []
+        for item in args.variants:
+            name, _, var = item.partition(":")
+            match = [kv for kv in every if kv[0] == name and (not var or kv[1] == var)]
+            if not match:
+                print(f"uav-manip-bench: error: --variants {item!r}: no such scenario/variant", file=sys.stderr)
+                return 2
+            chosen += [m for m in match if m not in chosen]
+    else:
+        chosen = every
+    jobs = [{"scenario": s, "variant": v, "planner": pl, "seed": seed, "time_limit": args.time_limit,
+             "out": args.out} for (s, v) in chosen for pl in planners for seed in range(args.seeds)]
+    os.makedirs(os.path.join(args.out, "plans"), exist_ok=True)
+    rows: List[dict] = []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+        futs = {ex.submit(run_one, j): j for j in jobs}
+        for i, f in enumerate(as_completed(futs), 1):
+            j = futs[f]
+            r = f.result()
+            rows.append(r)
+            print(f"[{i}/{len(jobs)} {time.perf_counter() - t0:6.0f} s] {j['scenario']} {j['variant']} {j['planner']} "
+                  f"seed {j['seed']}: {'ok' if r['success'] else 'no plan'} {r['planning_time_s']:.2f} s"
+                  f"{'' if r['valid'] else ' INVALID PLAN'}", file=sys.stderr, flush=True)
+    order = {(s, v): i for i, (s, v) in enumerate(chosen)}
+    rows.sort(key=lambda r: (order[(r["scenario"], r["variant"])], planners.index(r["planner"]), r["seed"]))
+    with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as f:
+        json.dump({"seeds": args.seeds, "planners": planners, "time_limit": args.time_limit, "rows": rows}, f, indent=1)
+    md = summarize(rows, planners)
+    with open(os.path.join(args.out, "summary.md"), "w", encoding="utf-8") as f:
+        f.write(md)
+    chart(rows, planners, os.path.join(args.out, "summary.png"))
+    print(md)
+    print(f"results in {args.out}: summary.md, summary.json, summary.png, plans/", file=sys.stderr)
+    return 0 if all(r["valid"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,165 @@
+"""Pieces shared by the nodes: QoS, parameter descriptors, names, the spin/shutdown loop.
+
+No planning here: scenarios are loaded and checked by the core
+(:mod:`uav_manip_planner.api`).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+import threading
+from typing import Any, Callable, List, Optional
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+
+def latched_qos(depth: int = 1) -> QoSProfile:
+    """Reliable, transient-local QoS keeping the last ``depth`` messages for late subscribers."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+PLANNER_OPTIONS = ("report", "default")
+
+_FRAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_/]*$")
+_TOKEN_BAD = re.compile(r"[^A-Za-z0-9_]")
+
+
+def api():
+    """The core API module (imported on first use so that this layer loads without it)."""
+    from .. import api as core_api  # noqa: WPS433 (lazy by design)
+    return core_api
+
+
+def topic_token(name: str) -> str:
+    """A scenario name (drone, shape) -> a valid ROS name token: other characters become '_'."""
+    tok = _TOKEN_BAD.sub("_", str(name)) or "_"
+    if tok[0].isdigit():
+        tok = "_" + tok
+    return tok
+
+
+def unique_tokens(names) -> List[str]:
+    """Names -> distinct ROS name tokens (:func:`topic_token`; a repeated token gets '_' appended)."""
+    out: List[str] = []
+    for name in names:
+        tok = topic_token(name)
+        while tok in out:
+            tok += "_"
+        out.append(tok)
+    return out
+
+
+def variant_str(value: Any) -> str:
+    """The ``variant`` parameter (integer or string) -> the variant name the core uses."""
+    if isinstance(value, bool):
+        raise ValueError(f"variant {value!r} is not a variant name")
+    if isinstance(value, float):
+        if not value.is_integer():
+            raise ValueError(f"variant {value!r} is not a variant name")
+        value = int(value)
+    return str(value)
+
+
+def check_frame_id(frame_id: str) -> None:
+    """ValueError unless ``frame_id`` is a usable frame name (not empty, no spaces, no leading '/')."""
+    if not isinstance(frame_id, str) or not _FRAME_RE.match(frame_id):
+        raise ValueError(f"frame_id {frame_id!r} is not a valid frame name (letters, digits, '_', '/', "
+                         f"not starting with '/' or a digit)")
+
+
+def check_record_dir(path: str) -> None:
+    """ValueError unless ``path`` is '' or a directory that exists or can be created."""
+    if path == "":
+        return
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"record_dir {path!r} exists and is not a directory")
+    parent = path
+    while parent and not os.path.exists(parent):
+        parent = os.path.dirname(parent.rstrip(os.sep)) or "."
+    if not os.access(parent or ".", os.W_OK):
+        raise ValueError(f"record_dir {path!r}: {parent!r} is not writable")
+
+
+def check_positive(name: str, value: float) -> None:
+    """ValueError unless value is a finite number > 0."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+def string_descriptor(description: str, constraints: str = "", read_only: bool = False) -> ParameterDescriptor:
+    """A string parameter's descriptor."""
+    return ParameterDescriptor(type=ParameterType.PARAMETER_STRING, description=description,
+                               additional_constraints=constraints, read_only=read_only)
+
+
+def double_descriptor(description: str, lo: float, hi: float, constraints: str = "") -> ParameterDescriptor:
+    """A double parameter's descriptor with the range [lo, hi]."""
+    return ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE, description=description,
+                               additional_constraints=constraints,
+                               floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi),
+                                                                        step=0.0)])
+
+
+def integer_descriptor(description: str, lo: int, hi: int, constraints: str = "") -> ParameterDescriptor:
+    """An integer parameter's descriptor with the range [lo, hi]."""
+    return ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, description=description,
+                               additional_constraints=constraints,
+                               integer_range=[IntegerRange(from_value=int(lo), to_value=int(hi), step=1)])
+
+
+def variant_descriptor() -> ParameterDescriptor:
+    """The ``variant`` parameter: a string or an integer (YAML ``variant: 1`` is an integer)."""
+    return ParameterDescriptor(description="variant of the scenario (its key under 'variants:' in the YAML)",
+                               additional_constraints="a variant of the scenario; integer or string",
+                               dynamic_typing=True)
+
+
+def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.8,
+        num_threads: Optional[int] = None) -> int:
+    """Init rclpy, spin ``make_node()`` until SIGINT/SIGTERM, then stop it within ``exit_deadline`` s.
+
+    rclpy's signal handlers shut the context down, which ends the spin. The
+    node's ``stop()`` (if any) is then called; a watchdog makes the process
+    exit with code 0 after ``exit_deadline`` seconds even if a thread hangs.
+    Returns the exit code (1 when the node could not be created).
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+
+    rclpy.init(args=args)
+    try:
+        node = make_node()
+    except Exception as exc:  # noqa: BLE001 - a bad parameter or scenario: say why and exit 1
+        sys.stderr.write(f"error: {type(exc).__name__}: {exc}\n")
+        rclpy.try_shutdown()
+        return 1
+    executor = MultiThreadedExecutor(num_threads=num_threads or 4)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        def _force_exit() -> None:  # pragma: no cover - only when a thread hangs
+            sys.stderr.write("shutdown took too long: forced exit\n")
+            sys.stderr.flush()
+            os._exit(0)
+
+        watchdog = threading.Timer(exit_deadline, _force_exit)
+        watchdog.daemon = True
+        watchdog.start()
+        try:
+            if hasattr(node, "stop"):
+                node.stop()
+            executor.shutdown(timeout_sec=0.5)
+            node.destroy_node()
+        except KeyboardInterrupt:  # pragma: no cover - a second Ctrl-C
+            pass
+        finally:
+            rclpy.try_shutdown()
+            watchdog.cancel()
+    return 0

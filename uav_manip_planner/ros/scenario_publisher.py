@@ -1,0 +1,142 @@
+"""Node ``scenario_publisher``: the scenario as latched topics, for Foxglove/RViz and for clients.
+
+Topics (all transient local, ``~`` = ``/scenario_publisher``):
+
+- ``~/environment/<shape>`` (``geometry_msgs/PolygonStamped``): one per
+  environment shape (name made a valid ROS name token);
+- ``~/environment_markers`` (``visualization_msgs/MarkerArray``): every shape
+  filled with a colour by its friction (ice blue mu = 0 to brown mu >= 1),
+  its outline, and a text label "name mu=...";
+- ``~/start``, ``~/goal`` (``geometry_msgs/PoseStamped``): the variant's
+  object poses;
+- ``~/object_markers``: the object's outline at start (green) and goal (red);
+- ``~/drone_markers``: each drone drawn schematically at the start pose, a
+  cable length straight above its attachment point, with its name, max
+  thrust and cable length. (The planned drone positions are the planner
+  node's ``~/<drone>/path``.)
+
+Parameters: ``scenario``, ``variant``, ``frame_id`` (as the planner node).
+Changing them republishes everything.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+from typing import Any, Dict
+
+import numpy as np
+from geometry_msgs.msg import PolygonStamped, PoseStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from visualization_msgs.msg import MarkerArray
+
+from . import common, conversions as cv
+
+NODE_NAME = "scenario_publisher"
+
+
+class ScenarioPublisher(Node):
+    """Publishes one scenario variant; see the module docstring."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        self._lock = threading.Lock()
+        self.declare_parameter("scenario", "square_on_surface", common.string_descriptor(
+            "scenario: a name in the installed scenarios/ or a path to a YAML", "an existing scenario"))
+        self.declare_parameter("variant", "1", common.variant_descriptor())
+        self.declare_parameter("frame_id", "world", common.string_descriptor("frame of every published message",
+                                                                            "a valid frame name"))
+        self._values = {n: self.get_parameter(n).value for n in ("scenario", "variant", "frame_id")}
+        self._scenario = self._load(self._values)
+        self._pending = None
+        latched = common.latched_qos()
+        self._env_markers = self.create_publisher(MarkerArray, "~/environment_markers", latched)
+        self._object_markers = self.create_publisher(MarkerArray, "~/object_markers", latched)
+        self._drone_markers = self.create_publisher(MarkerArray, "~/drone_markers", latched)
+        self._start = self.create_publisher(PoseStamped, "~/start", latched)
+        self._goal = self.create_publisher(PoseStamped, "~/goal", latched)
+        self._shapes: Dict[str, Any] = {}
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+        self.publish_all()
+
+    @staticmethod
+    def _load(values: Dict[str, Any]):
+        common.check_frame_id(values["frame_id"])
+        variant = common.variant_str(values["variant"])
+        try:
+            return common.api().load_scenario(str(values["scenario"]), variant)
+        except (ValueError, OSError) as exc:
+            raise ValueError(f"scenario {values['scenario']!r} variant {variant!r}: {exc}") from None
+
+    def _on_set(self, params) -> SetParametersResult:
+        values = dict(self._values)
+        changed = {p.name for p in params if p.name in values}
+        for p in params:
+            if p.name in values:
+                values[p.name] = p.value
+        try:
+            scenario = self._load(values)
+        except ValueError as exc:
+            reason = str(exc)
+            if len(changed & {"scenario", "variant"}) == 1 and "no such variant" in reason:
+                reason += " (to change both, set 'scenario' and 'variant' in one set_parameters_atomically call)"
+            return SetParametersResult(successful=False, reason=reason)
+        self._pending = (values, scenario)
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, params) -> None:
+        if self._pending is not None:
+            (self._values, self._scenario), self._pending = self._pending, None
+            self.publish_all()
+
+    def publish_all(self) -> None:
+        """Publish every topic for the current scenario, frame and a stamp of now."""
+        with self._lock:
+            sc, frame = self._scenario, self._values["frame_id"]
+            stamp = self.get_clock().now().nanoseconds
+            tokens = common.unique_tokens(shape.name for shape in sc.environment)
+            for shape, tok in zip(sc.environment, tokens):
+                if tok not in self._shapes:
+                    self._shapes[tok] = self.create_publisher(PolygonStamped, f"~/environment/{tok}",
+                                                              common.latched_qos())
+                self._shapes[tok].publish(cv.polygon_stamped_to_msg(shape.vertices, frame, stamp))
+            for tok in [t for t in self._shapes if t not in tokens]:
+                self.destroy_publisher(self._shapes.pop(tok))
+            self._env_markers.publish(cv.environment_markers(sc.environment, frame, stamp))
+            self._start.publish(cv.pose_stamped_to_msg(sc.start, frame, stamp))
+            self._goal.publish(cv.pose_stamped_to_msg(sc.goal, frame, stamp))
+            polys = [np.asarray(p, dtype=float) for p in sc.obj.polygons]
+            obj = [cv.delete_all_marker(frame, stamp)]
+            obj += cv.object_markers(polys, sc.start, "object_start", 0, frame, stamp, cv.START_COLOR, "start")
+            obj += cv.object_markers(polys, sc.goal, "object_goal", 0, frame, stamp, cv.GOAL_COLOR, "goal")
+            self._object_markers.publish(MarkerArray(markers=obj))
+            self._drone_markers.publish(MarkerArray(markers=self._drone_marker_list(sc, frame, stamp)))
+        self.get_logger().info(f"published scenario {sc.name!r} variant {sc.variant!r}: "
+                               f"{len(sc.environment)} shapes, {len(sc.drones)} drones, frame {frame!r}")
+
+    @staticmethod
+    def _drone_marker_list(sc, frame: str, stamp: int) -> list:
+        markers = [cv.delete_all_marker(frame, stamp)]
+        attach = [cv.body_to_world(sc.start, np.asarray(d.attachment, dtype=float))[0] for d in sc.drones]
+        above = [a + np.array([0.0, float(d.cable_length)]) for a, d in zip(attach, sc.drones)]
+        if not sc.drones:
+            return markers
+        markers.append(cv.sphere_list_marker(np.array(above), "drones", 0, frame, stamp, cv.DRONE_COLOR, 0.12))
+        markers.append(cv.line_list_marker(np.array([[a, b] for a, b in zip(attach, above)]), "cables", 0, frame,
+                                           stamp, cv.CABLE_COLOR, 0.005))
+        for i, (d, p) in enumerate(zip(sc.drones, above)):
+            markers.append(cv.text_marker(p + np.array([0.0, 0.15]),
+                                          f"{d.name} (max {float(d.max_thrust):.3g} N, cable "
+                                          f"{float(d.cable_length):.3g} m)", "drone_label", i, frame, stamp,
+                                          cv.DRONE_COLOR))
+        return markers
+
+
+def main(args=None) -> int:
+    """Entry point of ``scenario_publisher``."""
+    sys.exit(common.run(ScenarioPublisher, args=args, num_threads=2))
+
+
+if __name__ == "__main__":
+    main()
