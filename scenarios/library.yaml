@@ -19,11 +19,13 @@ environments:
       - {name: red_zone, friction: 0.8, vertices: [[2.0, -1.0], [4.0, -1.0], [4.0, 0.0], [2.0, 0.0]]}
       - {name: blue_zone_right, friction: 0.3, vertices: [[4.0, -1.0], [8.0, -1.0], [8.0, 0.0], [4.0, 0.0]]}
   ground_and_central_hill:
-    # The ground and a hill in the middle, 1.2 m high (higher than the
-    # square), so the direct way from start to goal is blocked (section 5.2).
+    # The ground and a hill in the middle, 0.8 m high and 1.4 m wide at its
+    # foot: a square sliding or carried low along the ground runs into it, so
+    # the direct way from start to goal is blocked (section 5.2); carried
+    # over, the square clears it with its drones 1 m above.
     shapes:
       - {name: ground, friction: 0.5, vertices: [[-1.5, -1.0], [8.0, -1.0], [8.0, 0.0], [-1.5, 0.0]]}
-      - {name: hill, friction: 0.5, vertices: [[2.3, 0.0], [4.3, 0.0], [3.7, 1.2], [2.9, 1.2]]}
+      - {name: hill, friction: 0.5, vertices: [[2.6, 0.0], [4.0, 0.0], [3.6, 0.8], [3.0, 0.8]]}
   ground_and_central_bump:
     # The ground and a low bump (0.2 m, a fifth of the square's side) in the
     # middle, to pivot the square over (section 5.3).

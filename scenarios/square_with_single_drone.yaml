@@ -18,10 +18,13 @@ variants:
   "2":
     description: >
       Tip the square a quarter turn clockwise onto its right face, pivoting
-      on the table (section 5.5.2): from resting at x = 0.5 to resting at
-      x = 1.5, theta = -pi/2.
+      on the table (section 5.5.2), and drag it a little on: from resting at
+      x = 0.5 to resting at x = 1.75, theta = -pi/2. A pure pivot lands at
+      x = 1.5; once tipped, the cable hangs from the square's right face and
+      can only pull to the right, so a goal beyond the landing point is the
+      reachable one.
     start: [0.5, 0.5, 0.0]
-    goal: [1.5, 0.5, -1.5707963267948966]
+    goal: [1.75, 0.5, -1.5707963267948966]
   "3":
     description: >
       Tip the square over and slide it far (section 5.5.3): goal resting at

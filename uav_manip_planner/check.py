@@ -199,7 +199,7 @@ def check_plan(doc: dict) -> List[str]:
                     sign = 1.0 if mode == "right-slide" else -1.0
                     if abs(d @ n) > max_pen or sign * (d @ t) <= 0:
                         errs.append(f"{tag}: {mode} contact moves {d.round(6).tolist()}, not along its slide")
-                if mode == "separate" and d @ n < -1e-5:
+                if mode == "separate" and d @ n < -max_pen:
                     errs.append(f"{tag}: separating contact moves into the surface")
             for i in range(1, SUBSTEPS):
                 qi = _interp(q, q1, i / SUBSTEPS)

@@ -50,6 +50,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         if args.live is not None:
             from . import live as live_mod
             live = live_mod.LiveView(port=args.live)
+            live.publish_scenario(sc)
             print(f"live view: ws://127.0.0.1:{live.port}", file=sys.stderr)
 
         def progress(nodes, sampled, best):

@@ -1,0 +1,80 @@
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from uav_manip_planner import api
+from uav_manip_planner.check import check_plan
+
+BIN = os.path.join(sys.prefix, "bin")
+
+
+def run(*args, timeout=120):
+    return subprocess.run([os.path.join(BIN, args[0]), *args[1:]], capture_output=True, text=True, timeout=timeout)
+
+
+def test_list_prints_every_pair():
+    p = run("uav-manip-plan", "--list")
+    assert p.returncode == 0
+    assert [tuple(line.split()) for line in p.stdout.splitlines()] == api.list_variants()
+
+
+def test_plan_writes_every_output_and_one_line(tmp_path):
+    out = tmp_path / "run"
+    p = run("uav-manip-plan", "square_with_single_drone", "--variant", "4", "--seed", "1", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("success") and str(out) in lines[0]
+    for name in ("plan.json", "tree.json", "summary.txt", "plan.png", "run.mcap"):
+        assert (out / name).stat().st_size > 0, name
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["success"] and doc["request"]["seed"] == 1 and check_plan(doc) == []
+    # the CLI's plan is the Python API's plan
+    same = api.plan("square_with_single_drone", "4", seed=1, time_limit=300.0)
+    assert same.document["waypoints"] == doc["waypoints"]
+    assert "nodes in tree" in (out / "summary.txt").read_text()
+    assert (out / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_no_plan_exits_1_and_still_writes_the_plan(tmp_path):
+    out = tmp_path / "fail"
+    p = run("uav-manip-plan", "square_with_single_drone", "--variant", "5", "--time-limit", "1", "--out", str(out),
+            "--no-mcap")
+    assert p.returncode == 1, p.stderr
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["success"] is False and "time limit" in doc["reason"] and doc["waypoints"] == []
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["no_such_scenario"], "no_such_scenario"),
+    (["square_on_surface", "--variant", "7"], "'7'"),
+    (["square_on_surface", "--time-limit", "-3"], "--time-limit"),
+    ([], "scenario is required"),
+])
+def test_bad_input_exits_2_with_the_reason(args, needle, tmp_path):
+    p = run("uav-manip-plan", *args, "--out", str(tmp_path / "x"))
+    assert p.returncode == 2 and needle in p.stderr, p.stderr
+
+
+def test_benchmark_tables_side_by_side(tmp_path):
+    out = tmp_path / "bench"
+    p = run("uav-manip-bench", "--seeds", "2", "--planner", "report", "--variants", "square_with_single_drone:4",
+            "--out", str(out), timeout=300)
+    assert p.returncode == 0, p.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    rows = summary["rows"]
+    assert [(r["seed"], r["planner"]) for r in rows] == [(0, "report"), (1, "report")]
+    for r in rows:
+        assert r["valid"] and os.path.exists(out / r["plan_file"])
+        for key in ("scenario", "variant", "planner", "seed", "success", "planning_time_s", "tree_nodes",
+                    "path_nodes", "sampled_nodes", "min_goal_distance", "plan_file"):
+            assert key in r
+    md = (out / "summary.md").read_text()
+    assert "| square_with_single_drone | 4 | report (paper) | 5/5 | 4.44 |" in md
+    assert f"| square_with_single_drone | 4 | report | {sum(r['success'] for r in rows)}/2 |" in md
+    assert (out / "summary.png").exists()
+    assert "[2/2" in p.stderr  # progress
+    bad = run("uav-manip-bench", "--planner", "nope", "--out", str(out))
+    assert bad.returncode == 2 and "nope" in bad.stderr
