@@ -88,6 +88,8 @@ def test_dijkstra_finds_the_tree_path():
              Node(np.zeros(3), 0, cost=0.5), Node(np.zeros(3), 3, cost=3.0)]
     assert dijkstra_path(nodes, 0, 2) == [0, 1, 2]
     assert dijkstra_path(nodes, 0, 4) == [0, 3, 4]
+    assert dijkstra_path(nodes, 0, [2, 4]) == [0, 1, 2]  # cost 2 < 3
+    assert dijkstra_path(nodes, 0, [4, 3]) == [0, 3]
 
 
 def test_report_options_are_the_reports():

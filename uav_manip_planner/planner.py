@@ -46,6 +46,18 @@ class PlannerOptions:
     collision_substep: float = 0.05
     qp_backend: str = "daqp"
     dedupe_tolerance: float = 1e-6
+    # The report's chapter 6 (``algorithm = "manifold"``, see manifold_planner.py)
+    algorithm: str = "report"
+    max_extension: float = 0.0
+    max_drone_jump: float = float("inf")
+    translation_steer: bool = False
+    effort_weight: float = 0.0
+    shortcut: bool = False
+    refine_iterations: int = 0
+    dead_after: int = 0
+    modes_per_extension: int = 1_000_000
+    land_reach: float = 0.0
+    goal_connect: bool = False
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -56,6 +68,10 @@ class PlannerOptions:
 
 PLANNERS: Dict[str, PlannerOptions] = {
     "report": PlannerOptions(),
+    "default": PlannerOptions(name="default", algorithm="manifold", max_nodes=3000, step=0.15,
+                              max_extension=3.0, max_drone_jump=0.35, translation_steer=True,
+                              effort_weight=1.0, shortcut=True, refine_iterations=10, dead_after=3,
+                              modes_per_extension=2, land_reach=4.0, goal_connect=True),
 }
 
 
@@ -130,10 +146,9 @@ class RRT:
         """find-closest-node by the distance (3.9)."""
         return int(np.argmin(se2.distances(self.poses, q, self.opt.w_r)))
 
-    def add_node(self, node: Node) -> Optional[int]:
+    def add_node(self, node: Node, allow_duplicate: bool = False) -> Optional[int]:
         """Add a node unless one is already at the same pose (the report's tree is keyed by pose)."""
-        d = se2.distances(self.poses, node.pose, 1.0)
-        if d.min() < self.opt.dedupe_tolerance:
+        if not allow_duplicate and se2.distances(self.poses, node.pose, 1.0).min() < self.opt.dedupe_tolerance:
             return None
         if len(self.nodes) == len(self._poses):
             self._poses = np.vstack([self._poses, np.zeros_like(self._poses)])
@@ -212,6 +227,10 @@ class RRT:
                 added.append(idx)
         return added
 
+    def expand(self, q_rand, deadline: Callable[[], bool]) -> List[int]:
+        """Lines 4-24 of algorithm 1: extend the nearest node towards the sample."""
+        return self.extend(self.nearest(q_rand), q_rand, deadline)
+
     def can_hold(self, idx: int) -> bool:
         """A goal node must be a valid last waypoint: held motionless within the drone limits."""
         node = self.nodes[idx]
@@ -220,15 +239,18 @@ class RRT:
 
     def run(self, time_limit: Optional[float] = None, progress: Optional[ProgressFn] = None,
             should_stop: Optional[Callable[[], bool]] = None) -> TreeResult:
+        """Algorithm 1's loop: expand until the goal is reached (and ``refine_iterations`` more, to
+        collect cheaper ways to it), the node limit, the time limit or a cancel."""
         t0 = time.perf_counter()
         solver = self.mech.solver
         s0, sec0 = solver.stats.solves, solver.stats.seconds
-        goal_id = None
+        goals: List[int] = []
         reason = "node limit reached"
         best = se2.distance(self.start, self.goal, self.opt.w_r)
         if best < self.goal_radius and self.can_hold(0):
-            goal_id, reason = 0, "goal reached"
+            goals.append(0)
         last_report = 0.0
+        after_goal = 0
         stop = {"reason": None}
 
         def deadline() -> bool:
@@ -238,22 +260,27 @@ class RRT:
                 stop["reason"] = f"time limit of {time_limit:g} s reached"
             return stop["reason"] is not None
 
-        while goal_id is None and len(self.nodes) < self.opt.max_nodes:
+        while len(self.nodes) < self.opt.max_nodes and not (goals and after_goal >= self.opt.refine_iterations):
             if deadline():
                 reason = stop["reason"]
                 break
+            after_goal += bool(goals)
             elapsed = time.perf_counter() - t0
             q_rand = self.sample()
             self.stats.sampled_nodes += 1
-            for idx in self.extend(self.nearest(q_rand), q_rand, deadline):
+            for idx in self.expand(q_rand, deadline):
                 d = se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r)
                 best = min(best, d)
-                if goal_id is None and d < self.goal_radius and self.can_hold(idx):
-                    goal_id, reason = idx, "goal reached"
-            if progress is not None and (elapsed - last_report > 0.5 or goal_id is not None):
+                if d < self.goal_radius and self.can_hold(idx):
+                    goals.append(idx)
+            if progress is not None and (elapsed - last_report > 0.5 or goals):
                 last_report = elapsed
                 progress(len(self.nodes), self.stats.sampled_nodes, best)
-        path = dijkstra_path(self.nodes, 0, goal_id) if goal_id is not None else []
+        path = dijkstra_path(self.nodes, 0, goals) if goals else []
+        if goals:
+            reason = "goal reached"
+            if not stop["reason"]:
+                path = self.improve_path(path, deadline)
         st = self.stats
         st.planning_time_s = time.perf_counter() - t0
         st.tree_nodes = len(self.nodes)
@@ -261,12 +288,17 @@ class RRT:
         st.min_goal_distance = best
         st.qp_solves = solver.stats.solves - s0
         st.qp_seconds = solver.stats.seconds - sec0
-        return TreeResult(self.nodes, path, goal_id is not None, reason, st, self.goal, self.goal_radius,
+        return TreeResult(self.nodes, path, bool(goals), reason, st, self.goal, self.goal_radius,
                           self.start)
 
+    def improve_path(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
+        """Post-processing of the found path (none in the report's planner)."""
+        return path
 
-def dijkstra_path(nodes: List[Node], source: int, target: int) -> List[int]:
-    """Cheapest path from source to target over the tree's edges (weights: node cost increments)."""
+
+def dijkstra_path(nodes: List[Node], source: int, targets) -> List[int]:
+    """Cheapest path from source to the cheapest of targets over the tree's edges (weights: cost increments)."""
+    targets = {targets} if isinstance(targets, int) else set(targets)
     adj: Dict[int, List[Tuple[int, float]]] = {}
     for i, n in enumerate(nodes):
         if n.parent is not None:
@@ -276,18 +308,20 @@ def dijkstra_path(nodes: List[Node], source: int, target: int) -> List[int]:
     dist = {source: 0.0}
     prev: Dict[int, int] = {}
     heap = [(0.0, source)]
+    target = None
     while heap:
         d, u = heapq.heappop(heap)
-        if u == target:
-            break
         if d > dist.get(u, math.inf):
             continue
+        if u in targets:
+            target = u
+            break
         for v, w in adj.get(u, []):
             nd = d + w
             if nd < dist.get(v, math.inf):
                 dist[v], prev[v] = nd, u
                 heapq.heappush(heap, (nd, v))
-    if target not in dist:
+    if target is None:
         return []
     path = [target]
     while path[-1] != source:
@@ -298,4 +332,9 @@ def dijkstra_path(nodes: List[Node], source: int, target: int) -> List[int]:
 def make_planner(scenario: Scenario, options: PlannerOptions, start, goal, goal_radius: float, seed: int,
                  mechanics: Optional[Mechanics] = None) -> RRT:
     """The planner object for an option set."""
+    if options.algorithm == "manifold":
+        from .manifold_planner import ManifoldRRT
+        return ManifoldRRT(scenario, options, start, goal, goal_radius, seed, mechanics)
+    if options.algorithm != "report":
+        raise ValueError(f"planner option algorithm: {options.algorithm!r}: use 'report' or 'manifold'")
     return RRT(scenario, options, start, goal, goal_radius, seed, mechanics)
