@@ -24,7 +24,10 @@
 - Smooth drone motion (6.4). The attachment modes of the previous edge are
   tried first (no strained/loose flicker where a steady choice exists), a
   loose drone keeps its position, and no drone moves more than
-  ``max_drone_jump`` between consecutive waypoints.
+  ``max_drone_jump`` between consecutive waypoints. Where a new motion needs
+  the drones elsewhere (tipped over, the cable must pull the other way),
+  transfer waypoints hold the object still while the drones move there
+  (``transfer``).
 - Static-aware steering. Besides the direct velocity to the sample, its
   translational part (omega = 0) is tried: a square that one cable can hold
   only level is then carried level instead of being turned into poses no
@@ -43,6 +46,7 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import se2
+from . import mechanics as mc
 from .mechanics import Modes, PoseState
 from .planner import RRT, Node
 from .scenario import ATT_MODES, ENV_MODES
@@ -91,6 +95,13 @@ class ManifoldRRT(RRT):
             added += self.extend(best, self.goal, deadline)
         return added
 
+    def motions_to_try(self, q_rand) -> int:
+        """How many distinct motions one extension follows: towards the goal only the best few
+        (greedy), towards a random sample every one (exploration)."""
+        if np.array_equal(q_rand, self.goal):
+            return self.opt.goal_motions
+        return self.opt.modes_per_extension
+
     # ---------------------------------------------------------------- modes
     def env_mode_list(self, st: PoseState) -> List[Tuple[str, ...]]:
         allowed = [m for m in ENV_MODES if m in self.sc.env_modes]
@@ -113,8 +124,11 @@ class ManifoldRRT(RRT):
         return combos
 
     def forces_for(self, st: PoseState, env_modes: Tuple[str, ...], previous_att: Optional[Modes],
-                   previous_drones: Optional[np.ndarray]):
-        """The first attachment modes (by preference) whose forces and drones are valid."""
+                   previous_drones: Optional[np.ndarray], allow_jump: bool = False):
+        """The first attachment modes (by preference) whose forces and drones are valid and whose
+        drones stay within max_drone_jump of the previous ones: (modes, lambda, drones, jumps).
+        With allow_jump, a valid choice that jumps is returned (jumps True) when none stays close."""
+        jumping = None
         for att in self.att_mode_order(len(st.att), previous_att):
             modes = tuple(env_modes) + att
             lam = self.mech.solve_forces(st, modes)
@@ -123,11 +137,98 @@ class ManifoldRRT(RRT):
             ds = self.mech.drones(st, modes, lam, previous_drones)
             if not ds.valid:
                 continue
-            if previous_drones is not None and np.max(np.linalg.norm(ds.positions - previous_drones, axis=1)) \
-                    > self.opt.max_drone_jump:
+            if previous_drones is not None and self._jump(previous_drones, ds.positions) > self.opt.max_drone_jump:
+                jumping = jumping or (modes, lam, ds, True)
                 continue
-            return modes, lam, ds
-        return None
+            return modes, lam, ds, False
+        return jumping if allow_jump else None
+
+    @staticmethod
+    def _jump(a: np.ndarray, b: np.ndarray) -> float:
+        return float(np.max(np.linalg.norm(np.asarray(a) - np.asarray(b), axis=1)))
+
+    def transfer(self, i_node: int, st: PoseState, target) -> Optional[List[int]]:
+        """Smooth drone motion (6.4) while the object rests: waypoints at node i_node's pose that move
+        the drones from where they are to where the next motion needs them (``target``: modes,
+        lambda, drones, _), never more than max_drone_jump at a time.
+
+        The object is held motionless: environment contacts fixed (separate where the next motion
+        separates). The first hold keeps the pulling cables pointing at their drones
+        (solve_forces_towards). Then (1) drones on slack cables fly straight to their next
+        positions (a segment between two points within cable length of the attachment stays
+        within it), and (2) the forces move linearly to the target's, which satisfy the fixed cones
+        too: convex combinations keep the equilibrium, the cones, the thrust and tilt limits, and a
+        cable whose force only grows or shrinks keeps its direction, so its drone stays put.
+        Drone positions are checked at every waypoint."""
+        modes_b, lam_b, ds_b, _ = target
+        _, prev = self._edge_state(self.nodes[i_node], len(st.att))
+        prev_modes = self.nodes[i_node].modes
+        if prev is None:
+            return None
+        n_env, n_att = len(st.env), len(st.att)
+        prev_att = prev_modes[len(prev_modes) - n_att:]
+        env = tuple("separate" if m == "separate" else "fixed" for m in modes_b[:n_env])
+        hold_a = env + tuple(prev_att)
+        q = st.q
+        attach = [q[:2] + mc.rotation(q[2]) @ c.point for c in st.att]
+        dirs = np.array([(p - a) / max(1e-12, np.linalg.norm(p - a)) for p, a in zip(prev, attach)])
+        lam_a = self.mech.solve_forces_towards(st, hold_a, dirs)
+        if lam_a is None:
+            return None
+        ds_a = self.mech.drones(st, hold_a, lam_a, prev)
+        if not ds_a.valid or self._jump(prev, ds_a.positions) > self.opt.max_drone_jump:
+            return None
+        added: List[int] = []
+
+        def push(modes, lam, ds) -> int:
+            parent = added[-1] if added else i_node
+            added.append(self.add_node(Node(q.copy(), parent, modes, ds, lam, self.nodes[parent].cost), True))
+            return added[-1]
+
+        def undo() -> None:
+            self._truncate(len(self.nodes) - len(added))
+
+        push(hold_a, lam_a, ds_a)
+        # (1) slack cables: fly the drones to where the next motion needs them
+        goal_pos = ds_a.positions.copy()
+        for j in range(n_att):
+            if prev_att[j] == "loose" and modes_b[n_env + j] == "strained":
+                goal_pos[j] = ds_b.positions[j]
+        n1 = int(math.ceil(self._jump(ds_a.positions, goal_pos) / self.opt.max_drone_jump))
+        last = ds_a
+        for k in range(1, n1 + 1):
+            pos = ds_a.positions + (goal_pos - ds_a.positions) * (k / n1)
+            ds = self.mech.drones(st, hold_a, lam_a, pos)
+            if not ds.valid or not np.allclose(ds.positions, pos):
+                undo()
+                return None
+            push(hold_a, lam_a, ds)
+            last = ds
+        # (2) forces from the hold to the next motion's, bisecting steps to bound the jumps
+        hold_b = env + tuple("strained" if "strained" in (prev_att[j], modes_b[n_env + j]) else "loose"
+                             for j in range(n_att))
+        s = 0.0
+        while self._jump(last.positions, ds_b.positions) > self.opt.max_drone_jump:
+            if len(added) > 60:
+                undo()
+                return None
+            hi = 1.0
+            for _ in range(30):
+                lam = (1.0 - hi) * lam_a + hi * lam_b
+                ds = self.mech.drones(st, hold_b, lam, last.positions)
+                if ds.valid and self._jump(last.positions, ds.positions) <= self.opt.max_drone_jump:
+                    break
+                hi = s + 0.5 * (hi - s)
+            else:
+                undo()
+                return None
+            if hi - s < 1e-6:
+                undo()
+                return None
+            s = hi
+            push(hold_b, lam, ds)
+            last = ds
+        return added
 
     @staticmethod
     def _edge_state(node: Node, n_att: int):
@@ -166,12 +267,12 @@ class ManifoldRRT(RRT):
         # the motions closest to the wanted one first; at most modes_per_extension of them
         groups.sort(key=lambda g: g[0])
         prev_att, prev_drones = self._edge_state(near, len(st.att))
-        extended = 0
+        extended, limit = 0, self.motions_to_try(q_rand)
         for _, v_o, translation_only, mode_list in groups:
-            if extended >= self.opt.modes_per_extension or (deadline is not None and deadline()):
+            if extended >= limit or (deadline is not None and deadline()):
                 break
             for env_modes in mode_list:
-                first = self.forces_for(st, env_modes, prev_att, prev_drones)
+                first = self.forces_for(st, env_modes, prev_att, prev_drones, allow_jump=True)
                 if first is None:
                     continue
                 new = self.extend_along(i_near, st, env_modes, v_o, q_rand, translation_only, deadline,
@@ -209,15 +310,22 @@ class ManifoldRRT(RRT):
                 if added:  # this pose cannot be held: reach the next contact event from the last one
                     added += self._land(added[-1], last_v)
                 break
-            modes, lam, ds = chosen
+            if chosen[3]:  # the drones must move first: transfer waypoints at this pose
+                moved = self.transfer(parent, st, chosen)
+                if moved is None:
+                    break
+                added += moved
+                parent = moved[-1]
+                prev_drones = self.nodes[parent].drones.positions
+            modes, lam, ds, _ = chosen
             length = self.twist_norm(v_o)
             dt = min(self.opt.vb_time, self.opt.step / length)
-            event = self._first_event(st, v_o, dt)
+            event, clear = self._scan(st, v_o, dt)
+            if not clear:
+                break
             if event is not None:
                 dt = event  # stop on the pose where the contact set changes (6.1)
             q_new = se2.integrate(st.q, v_o, dt)
-            if not self.motion_clear(st.q, v_o, dt):
-                break
             new_state = self.check_validity(q_new)
             if new_state is None:
                 break
@@ -243,24 +351,30 @@ class ManifoldRRT(RRT):
             st = new_state
         return added
 
-    def _first_event(self, st: PoseState, v, dt_max: float) -> Optional[float]:
-        """The earliest time in (0, dt_max] at which a new environment contact touches (gap 0) along
-        the motion st.q exp(t v), by sub-stepping and bisection; None when none appears."""
-        def changed(t: float) -> bool:
+    def _scan(self, st: PoseState, v, dt_max: float) -> Tuple[Optional[float], bool]:
+        """Walk the motion st.q exp(t v), 0 < t <= dt_max, every ``collision_substep``: returns
+        (the earliest time a new environment contact touches, by bisection, or None; whether the
+        motion up to then stays within max_penetration)."""
+        def probe(t: float):
             cs = self.mech.detector.detect(se2.integrate(st.q, v, t))
-            return any(c.depth >= -_TOUCH and not any(np.linalg.norm(c.point - o.point) < _SAME_CONTACT and c.normal @ o.normal > 0.99
-                               for o in st.env) for c in cs.contacts)
+            q = se2.integrate(st.q, v, t)
+            new = any(c.depth >= -_TOUCH and not any(_same_contact(o, st.q, c, q) for o in st.env)
+                      for c in cs.contacts)
+            return new, cs.max_depth
         k = max(1, int(math.ceil(self.twist_norm(v) * dt_max / self.opt.collision_substep)))
         lo = 0.0
         for i in range(1, k + 1):
             hi = dt_max * i / k
-            if changed(hi):
+            new, depth = probe(hi)
+            if new:
                 for _ in range(20):
                     mid = 0.5 * (lo + hi)
-                    lo, hi = (lo, mid) if changed(mid) else (mid, hi)
-                return hi
+                    lo, hi = (lo, mid) if probe(mid)[0] else (mid, hi)
+                return hi, probe(hi)[1] <= self.sc.max_penetration
+            if depth > self.sc.max_penetration:
+                return None, False
             lo = hi
-        return None
+        return None, True
 
     def _land(self, i_node: int, v) -> List[int]:
         """From the parent of node i_node, which the drones cannot hold, go on with the same motion
@@ -271,8 +385,8 @@ class ManifoldRRT(RRT):
         self._fails[i_node] = max(self._fails[i_node], self.opt.dead_after or 1)
         st = self.mech.state(parent.pose)
         dt_max = self.opt.land_reach * self.opt.step / self.twist_norm(v)
-        dt = self._first_event(st, v, dt_max)
-        if dt is None or not self.motion_clear(st.q, v, dt):
+        dt, clear = self._scan(st, v, dt_max)
+        if dt is None or not clear:
             return []
         q = se2.integrate(st.q, v, dt)
         landed = self.check_validity(q)
@@ -291,9 +405,17 @@ class ManifoldRRT(RRT):
             return path
         path = list(path)
         i = 0
-        while i < len(path) - 2 and not deadline():
+        budget = self.opt.shortcut_tries * len(path)
+        while i < len(path) - 2 and budget > 0 and not deadline():
             j = len(path) - 1
-            while j > i + 1:
+            along = np.cumsum([0.0] + [se2.distance(self.nodes[a].pose, self.nodes[b].pose, self.opt.w_r)
+                                       for a, b in zip(path, path[1:])])
+            while j > i + 1 and budget > 0:
+                if along[j] - along[i] < 1.05 * se2.distance(self.nodes[path[i]].pose, self.nodes[path[j]].pose,
+                                                             self.opt.w_r):
+                    j = i + 1 + (j - i - 1) // 2
+                    continue  # already (nearly) straight: nothing to gain
+                budget -= 1
                 size = len(self.nodes)
                 new = self.connect(path[i], path[j], path[j + 1] if j + 1 < len(path) else None)
                 if new is not None and (self.nodes[new[-1]].cost - self.nodes[path[i]].cost
@@ -360,14 +482,27 @@ def _distinct_points(st: PoseState, modes: Sequence[str], which: str) -> bool:
     return any(np.linalg.norm(p - pts[0]) > 1e-6 for p in pts[1:])
 
 
+def _same_contact(a, qa, b, qb) -> bool:
+    """Two contacts (body frame, at poses qa and qb) are the same contact: same environment shape and
+    normal, and the same object point (a corner on a face) or the same world point (a vertex of the
+    environment on a face of the object)."""
+    if a.shape != b.shape or a.normal @ b.normal < 0.99:
+        return False
+    if np.linalg.norm(a.point - b.point) < _SAME_CONTACT:
+        return True
+    wa = qa[:2] + mc.rotation(qa[2]) @ a.point
+    wb = qb[:2] + mc.rotation(qb[2]) @ b.point
+    return bool(np.linalg.norm(wa - wb) < _SAME_CONTACT)
+
+
 def _carry_modes(old: PoseState, modes: Tuple[str, ...], new: PoseState) -> Optional[Tuple[str, ...]]:
     """The modes for the new pose's contacts when the contact set is the same (contacts that were
     separating may have gone); None when a contact appeared or a non-separating one was lost."""
     out = []
     matched = set()
     for c_new in new.env:
-        j = next((k for k, c in enumerate(old.env) if k not in matched
-                  and np.linalg.norm(c.point - c_new.point) < _SAME_CONTACT and c.normal @ c_new.normal > 0.99), None)
+        j = next((k for k, c in enumerate(old.env) if k not in matched and _same_contact(c, old.q, c_new, new.q)),
+                 None)
         if j is None:
             return None
         matched.add(j)

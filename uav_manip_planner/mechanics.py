@@ -223,6 +223,29 @@ class Mechanics:
         n = A.shape[1]
         return self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l)
 
+    def solve_forces_towards(self, state: PoseState, modes: Modes, directions: np.ndarray,
+                             eps: float = 1e-6) -> Optional[np.ndarray]:
+        """(3.21) with another objective: the forces whose cable forces point as close as possible
+        along the given world directions (one unit vector per drone), least norm among those.
+
+        min sum_j |f_j - t_j u_j|^2 + eps |lambda|^2 over (lambda, t >= 0), f_j the cable force of
+        drone j in the world frame; the constraints of the modes as in (3.20)."""
+        A, b, C, l = force_constraints(state, modes)
+        n, m = A.shape[1], len(state.att)
+        n_env = len(state.env)
+        r = rotation(state.q[2])
+        H = 2.0 * eps * np.eye(n + m)
+        for j, c in enumerate(state.att):
+            rows = np.zeros((2, n + m))
+            rows[:, 2 * (n_env + j):2 * (n_env + j) + 2] = r @ contact_rotation(c.normal)
+            rows[:, n + j] = -np.asarray(directions[j], float)
+            H += 2.0 * rows.T @ rows
+        A2 = np.hstack([A, np.zeros((A.shape[0], m))])
+        C2 = np.vstack([np.hstack([C, np.zeros((C.shape[0], m))]), np.hstack([np.zeros((m, n)), np.eye(m)])])
+        l2 = np.concatenate([l, np.zeros(m)])
+        x = self.solver.solve(H, np.zeros(n + m), A2, b, C2, l2)
+        return None if x is None else x[:n]
+
     def solve_velocity(self, state: PoseState, modes: Modes, v_d) -> Optional[np.ndarray]:
         """(3.25): the body twist closest to v_d that the environment modes allow."""
         A, b, C, l = velocity_constraints(state, modes)

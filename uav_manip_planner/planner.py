@@ -58,6 +58,8 @@ class PlannerOptions:
     modes_per_extension: int = 1_000_000
     land_reach: float = 0.0
     goal_connect: bool = False
+    shortcut_tries: int = 0
+    goal_motions: int = 1_000_000
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -69,9 +71,10 @@ class PlannerOptions:
 PLANNERS: Dict[str, PlannerOptions] = {
     "report": PlannerOptions(),
     "default": PlannerOptions(name="default", algorithm="manifold", max_nodes=3000, step=0.15,
-                              max_extension=3.0, max_drone_jump=0.35, translation_steer=True,
-                              effort_weight=1.0, shortcut=True, refine_iterations=10, dead_after=3,
-                              modes_per_extension=2, land_reach=4.0, goal_connect=True),
+                              max_extension=1.0, max_drone_jump=1.0, translation_steer=True,
+                              effort_weight=1.0, shortcut=True, refine_iterations=2, dead_after=3,
+                              modes_per_extension=100, land_reach=4.0, goal_connect=True,
+                              shortcut_tries=1, goal_motions=2),
 }
 
 

@@ -1,0 +1,84 @@
+"""The default planner (report chapter 6): valid plans, bounded drone jumps, cheaper paths."""
+import numpy as np
+import pytest
+
+from uav_manip_planner import api, se2
+from uav_manip_planner.check import check_plan
+from uav_manip_planner.contacts import Contact
+from uav_manip_planner.manifold_planner import _carry_modes, _same_contact
+from uav_manip_planner.mechanics import Mechanics, PoseState
+from uav_manip_planner.planner import PLANNERS
+
+from conftest import planned
+
+VARIANTS = [("square_with_single_drone", "2"), ("square_with_single_drone", "4"),
+            ("slide_square_on_rugged_surface", "1-on-surface"), ("square_on_surface", "3")]
+
+
+@pytest.mark.parametrize("scenario,variant", VARIANTS)
+def test_default_plans_are_valid_and_smooth(scenario, variant):
+    r = planned(scenario, variant, "default")
+    assert r.success, r.reason
+    doc = r.document
+    assert doc["planner"] == "default" and check_plan(doc) == []
+    pos = np.array([w["drone_positions"] for w in doc["waypoints"]])
+    jumps = np.linalg.norm(np.diff(pos, axis=0), axis=2)
+    assert jumps.max() <= PLANNERS["default"].max_drone_jump + 1e-9
+    assert doc["stats"]["max_drone_jump"] == pytest.approx(jumps.max())
+
+
+def test_single_drone_carried_level_then_tipped():
+    """Variant 5: the report's planner never leaves the start; the default planner carries the
+    square level to the table (the only angle one cable holds in the air), then tips it."""
+    r = planned("square_with_single_drone", "5", "default")
+    assert r.success and check_plan(r.document) == []
+    airborne = [w for w in r.document["waypoints"]
+                if all(c["mode"] == "separate" for c in w["contacts"] if c["type"] == "environment")]
+    assert airborne and all(abs(w["object_pose"][2]) < 1e-9 for w in airborne)
+
+
+def test_sliding_instead_of_lifting_on_the_rugged_surface():
+    r = planned("slide_square_on_rugged_surface", "1-on-surface", "default")
+    poses = np.array([w["object_pose"] for w in r.document["waypoints"]])
+    assert np.allclose(poses[:, 2], 0.0, atol=1e-9) and np.allclose(poses[:, 1], 0.5, atol=0.011)
+    # extension to the manifold: the slide goes straight, waypoints step apart, not zig-zag
+    length = np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1))
+    assert length < 1.1 * np.linalg.norm(poses[-1, :2] - poses[0, :2])
+
+
+def test_shortcut_never_makes_the_path_dearer():
+    opts = api.planner_options("default")
+    a = api.plan("square_on_surface", "1", options=opts, seed=2)
+    b = api.plan("square_on_surface", "1", options=opts.with_overrides(shortcut=False), seed=2)
+    assert a.success and b.success and check_plan(a.document) == []
+    cost = lambda r: r.tree_result.nodes[r.tree_result.path[-1]].cost
+    assert cost(a) <= cost(b) + 1e-9
+
+
+def test_default_is_deterministic():
+    a = api.plan("square_with_single_drone", "2", planner="default", seed=3)
+    b = api.plan("square_with_single_drone", "2", planner="default", seed=3)
+    assert a.document["waypoints"] == b.document["waypoints"]
+
+
+def test_contact_identity_follows_the_feature():
+    q0, q1 = np.array([1.0, 0.5, 0.0]), np.array([1.3, 0.5, 0.0])
+    corner = Contact("environment", np.array([0.5, -0.5]), np.array([0.0, 1.0]), 0.5, 0.0, 0)
+    # a corner sliding on a face: the same body point
+    assert _same_contact(corner, q0, Contact("environment", corner.point.copy(), corner.normal, 0.5, 0.0, 0), q1)
+    # an environment vertex under the sliding face: the same world point, another body point
+    v0 = Contact("environment", np.array([0.0, -0.5]), np.array([0.0, 1.0]), 0.5, 0.0, 1)
+    v1 = Contact("environment", np.array([-0.3, -0.5]), np.array([0.0, 1.0]), 0.5, 0.0, 1)
+    assert _same_contact(v0, q0, v1, q1)
+    assert not _same_contact(v0, q0, Contact("environment", v1.point, v1.normal, 0.5, 0.0, 0), q1)
+    sc = api.load_scenario("square_on_surface", "1")
+    m = Mechanics(sc)
+    flat = m.state([1.0, 0.5, 0.0])
+    c, s_ = np.cos(-0.1), np.sin(-0.1)
+    centre = np.array([1.5, 0.0]) + np.array([[c, -s_], [s_, c]]) @ np.array([-0.5, 0.5])
+    tipped = m.state([centre[0], centre[1], -0.1])  # pivoted about the right corner
+    modes = {tuple(np.round(k.point, 3)): mm for k, mm in zip(flat.env, ("separate", "fixed"))}
+    assert modes[(0.5, -0.5)] == "fixed"  # the right corner is the second contact
+    assert _carry_modes(flat, ("separate", "fixed"), tipped) == ("fixed",)  # the lifted corner is gone
+    assert _carry_modes(flat, ("fixed", "fixed"), tipped) is None  # a fixed contact may not be lost
+    assert _carry_modes(flat, ("fixed", "fixed"), m.state([1.0, 1.5, 0.0])) is None  # contacts lost
