@@ -20,7 +20,7 @@ uav_manip_planner:
     variant: "1"
     # Planner options by name: "report" (the report's algorithm and
     # settings) or "default" (with the improvements).
-    planner: report
+    planner: default
     # Random seed of the planner, >= 0: same scenario, options and seed give
     # the same plan (as `uav-manip-plan` and `api.plan`).
     seed: 0

@@ -252,7 +252,7 @@ def planned(planner, client, scenario):
     client.spin_until(lambda: sum(s.message.startswith("request") and "answered" in s.message
                                   for s in statuses) >= 1, 5.0)
     client.node.destroy_subscription(sub)
-    ref = api.plan(SCENARIO, VARIANT, planner="report", seed=SEED, time_limit=TIME_LIMIT)
+    ref = api.plan(SCENARIO, VARIANT, planner="default", seed=SEED, time_limit=TIME_LIMIT)
     return {"object": obj, "drone": drone, "ref": ref, "statuses": statuses, "t_obj": t_obj, "t_drone": t_drone}
 
 
@@ -446,7 +446,7 @@ def test_parameters_validated(planner, publisher, client):
     got = client.get_params(["scenario", "variant", "planner", "seed", "time_limit", "goal_radius", "frame_id",
                              "record_dir", "waypoint_period"])
     assert str(got.pop("variant")) == VARIANT
-    assert got == {"scenario": SCENARIO, "planner": "report", "seed": 0, "time_limit": 60.0, "goal_radius": 0.0,
+    assert got == {"scenario": SCENARIO, "planner": "default", "seed": 0, "time_limit": 60.0, "goal_radius": 0.0,
                    "frame_id": "world", "record_dir": "", "waypoint_period": 0.1}
     bad = [({"time_limit": -1.0}, "time_limit"), ({"time_limit": 0.0}, "time_limit"),
            ({"scenario": "no_such_scenario"}, "no_such_scenario"), ({"variant": "99"}, "99"),

@@ -73,7 +73,7 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
                      f"object there within the drone limits")
 
 
-def plan(scenario, variant: str = "1", *, planner: str = "report", seed: int = 0,
+def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 0,
          time_limit: Optional[float] = None, start=None, goal=None, goal_radius: Optional[float] = None,
          progress: Optional[ProgressFn] = None, should_stop: Optional[Callable[[], bool]] = None,
          qp_backend: Optional[str] = None, options: Optional[PlannerOptions] = None) -> PlanResult:

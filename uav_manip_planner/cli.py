@@ -20,7 +20,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--list", action="store_true", help="print every 'SCENARIO VARIANT' pair and exit")
     p.add_argument("--variant", default="1", help="variant id (default 1)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--planner", default="report", choices=sorted(PLANNERS), help="planner option set")
+    p.add_argument("--planner", default="default", choices=sorted(PLANNERS),
+                   help="planner option set: default (with the report's chapter 6) or report (as written)")
     p.add_argument("--time-limit", type=float, default=300.0, help="wall-clock limit in s (default 300)")
     p.add_argument("--goal-radius", type=float, default=None, help="goal radius (default: the scenario's)")
     p.add_argument("--qp-backend", default=None, help="proxsuite (default) or qpsolvers:<solver>")

@@ -68,7 +68,7 @@ class Settings:
 
     scenario: str = "square_on_surface"
     variant: str = "1"
-    planner: str = "report"
+    planner: str = "default"
     seed: int = 0
     time_limit: float = 60.0
     goal_radius: float = 0.0
