@@ -6,7 +6,8 @@
   v_o = 0 (the projection of the sample onto the mode's manifold is reached),
   the contact set changes (a contact appears, or a non-separating one is
   lost), a limit is hit (forces, drones, overlap, drone jump), the sample is
-  reached, or ``max_extension`` has been travelled. Every step adds a node
+  reached, or ``max_extension`` (towards the goal: ``goal_extension``) has
+  been travelled. Every step adds a node
   (waypoints ``step`` apart in the metric (3.9)) and every step's motion is
   checked for overlap at ``collision_substep`` intervals.
 - Only feasible modes, few QPs. The velocity problem (3.25) depends only on
@@ -86,13 +87,30 @@ class ManifoldRRT(RRT):
         effort = float(np.sum(np.linalg.norm(thrusts, axis=1))) / self._weight
         return length * (1.0 + self.opt.effort_weight * effort)
 
+    def sample(self) -> np.ndarray:
+        """The first sample is the goal (a direct attempt first), then as the report's planner."""
+        if self.opt.goal_first and self.stats.sampled_nodes == 0:
+            return self.goal.copy()
+        return super().sample()
+
     def expand(self, q_rand, deadline) -> List[int]:
-        """Extend towards the sample; then, from the new node closest to the goal, towards the goal
-        (goal connection: every iteration's progress is also pursued greedily)."""
+        """Extend towards the sample; then, from the new node closest to the goal, towards the goal,
+        again from the new closest node while that gets closer (at most goal_connect rounds): every
+        iteration's progress is also pursued greedily, across contact changes."""
         added = super().expand(q_rand, deadline)
-        if self.opt.goal_connect and added and not np.array_equal(q_rand, self.goal):
+        best_d = math.inf
+        for _ in range(self.opt.goal_connect):
+            if not added or (deadline is not None and deadline()):
+                break
             best = min(added, key=lambda i: se2.distance(self.nodes[i].pose, self.goal, self.opt.w_r))
-            added += self.extend(best, self.goal, deadline)
+            d = se2.distance(self.nodes[best].pose, self.goal, self.opt.w_r)
+            if d >= best_d - 1e-9 or (d < self.goal_radius and self.can_hold(best)):
+                break
+            best_d = d
+            new = self.extend(best, self.goal, deadline)
+            added += new
+            if not new:
+                break
         return added
 
     def motions_to_try(self, q_rand) -> int:
@@ -296,7 +314,8 @@ class ManifoldRRT(RRT):
         parent = i_from
         prev_att, prev_drones = self._edge_state(self.nodes[i_from], len(st.att))
         travelled = 0.0
-        while travelled < self.opt.max_extension:
+        reach = self.opt.goal_extension if np.array_equal(target, self.goal) else self.opt.max_extension
+        while travelled < reach:
             if deadline is not None and deadline():
                 break
             if added:

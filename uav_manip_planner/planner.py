@@ -57,9 +57,11 @@ class PlannerOptions:
     dead_after: int = 0
     modes_per_extension: int = 1_000_000
     land_reach: float = 0.0
-    goal_connect: bool = False
+    goal_connect: int = 0
     shortcut_tries: int = 0
     goal_motions: int = 1_000_000
+    goal_first: bool = False
+    goal_extension: float = 0.0
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -72,9 +74,10 @@ PLANNERS: Dict[str, PlannerOptions] = {
     "report": PlannerOptions(),
     "default": PlannerOptions(name="default", algorithm="manifold", max_nodes=3000, step=0.15,
                               max_extension=1.0, max_drone_jump=1.0, translation_steer=True,
-                              effort_weight=1.0, shortcut=True, refine_iterations=2, dead_after=3,
-                              modes_per_extension=100, land_reach=4.0, goal_connect=True,
-                              shortcut_tries=1, goal_motions=2),
+                              effort_weight=1.0, shortcut=True, refine_iterations=0, dead_after=3,
+                              modes_per_extension=100, land_reach=4.0, goal_connect=6,
+                              shortcut_tries=1, goal_motions=2, goal_first=True,
+                              goal_extension=8.0),
 }
 
 
