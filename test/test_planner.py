@@ -27,9 +27,9 @@ def test_report_planner_reaches_the_goal_with_a_valid_plan(scenario, variant):
 
 
 def test_same_seed_same_plan_other_seed_other_tree():
-    a = api.plan("square_on_surface", "3", seed=4)
-    b = api.plan("square_on_surface", "3", seed=4)
-    c = api.plan("square_on_surface", "3", seed=5)
+    a = api.plan("square_on_surface", "3", planner="report", seed=4)
+    b = api.plan("square_on_surface", "3", planner="report", seed=4)
+    c = api.plan("square_on_surface", "3", planner="report", seed=5)
     strip = lambda d: {k: v for k, v in d.items() if k != "stats"}
     assert json.dumps(strip(a.document)) == json.dumps(strip(b.document))
     assert a.tree == b.tree
@@ -64,7 +64,7 @@ def test_time_limit_and_cancel_are_honoured():
 
 def test_progress_is_reported():
     seen = []
-    api.plan("square_on_surface", "3", progress=lambda n, s, d: seen.append((n, s, d)))
+    api.plan("square_on_surface", "3", planner="report", progress=lambda n, s, d: seen.append((n, s, d)))
     assert seen and seen[-1][2] < 0.2 and all(a[0] <= b[0] for a, b in zip(seen, seen[1:]))
 
 
