@@ -99,3 +99,12 @@ def test_installed_share_holds_every_scenario():
     names = {os.path.basename(p)[:-5] for p in glob.glob(os.path.join(here, "*.yaml"))} - {"library"}
     assert names == {n for n, _ in EXPECTED}
     assert here in sc_mod.scenario_dirs()
+
+
+def test_halfplanes_agree_with_point_in_polygon():
+    rng = np.random.default_rng(0)
+    poly = load_scenario("square_over_hill", "1").environment[1].vertices
+    h = sc_mod.HalfPlanes(poly)
+    for p in rng.uniform([2.0, -0.5], [4.5, 1.5], size=(500, 2)):
+        for tol in (0.0, 0.1):
+            assert h.contains(p[0], p[1], tol) == sc_mod.point_in_polygon(p, poly, tol)

@@ -21,7 +21,7 @@ from typing import List
 import numpy as np
 import pymunk
 
-from .scenario import Scenario, point_in_polygon
+from .scenario import HalfPlanes, Scenario
 
 CONTACT_MARGIN = 0.005
 MERGE_DISTANCE = 1e-3
@@ -62,7 +62,7 @@ class ContactDetector:
         self.shapes = [pymunk.Poly(self.body, [tuple(v) for v in poly], radius=margin)
                        for poly in scenario.obj.polygons]
         self.space.add(self.body, *self.shapes)
-        self._halfplanes = [_halfplanes(shape.vertices) for shape in scenario.environment]
+        self._halfplanes = [HalfPlanes(shape.vertices) for shape in scenario.environment]
 
     def detect(self, q) -> ContactSet:
         """Environment contacts (body frame) and maximum overlap depth at pose q."""
@@ -102,22 +102,7 @@ class ContactDetector:
         environment again. The probe is 3 margins along the normal."""
         px = float(point[0]) + 3.0 * self.margin * float(normal[0])
         py = float(point[1]) + 3.0 * self.margin * float(normal[1])
-        for x0, x1, y0, y1, planes in self._halfplanes:
-            if x0 <= px <= x1 and y0 <= py <= y1 and all(a * px + b * py >= c - 1e-9 for a, b, c in planes):
-                return True
-        return False
-
-
-def _halfplanes(poly: np.ndarray):
-    """Bounding box and inward unit half-planes (a x + b y >= c) of a counter-clockwise convex polygon."""
-    planes = []
-    for (x0, y0), (x1, y1) in zip(poly, np.roll(poly, -1, axis=0)):
-        ex, ey = x1 - x0, y1 - y0
-        n = math.hypot(ex, ey)
-        a, b = -ey / n, ex / n
-        planes.append((float(a), float(b), float(a * x0 + b * y0)))
-    lo, hi = poly.min(axis=0) - 1e-9, poly.max(axis=0) + 1e-9
-    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]), planes
+        return any(h.contains(px, py, 1e-9) for h in self._halfplanes)
 
 
 def _merge(contacts: List[Contact]) -> List[Contact]:

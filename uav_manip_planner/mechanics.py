@@ -34,7 +34,7 @@ import numpy as np
 from . import se2
 from .contacts import Contact, ContactDetector, attachment_contacts
 from .qp import QPSolver
-from .scenario import ATT_MODES, ENV_MODES, Scenario, point_in_polygon
+from .scenario import ATT_MODES, ENV_MODES, HalfPlanes, Scenario
 
 FORCE_MARGIN = 1e-3
 VELOCITY_MARGIN = 1e-3
@@ -202,7 +202,8 @@ class Mechanics:
         self.solver = solver or QPSolver()
         self.detector = ContactDetector(scenario)
         self.att = attachment_contacts(scenario)
-        self._world_polys = [s.vertices for s in scenario.environment]
+        self._env_planes = [HalfPlanes(s.vertices) for s in scenario.environment]
+        self._obj_planes = [HalfPlanes(p) for p in scenario.obj.polygons]
 
     def state(self, q) -> PoseState:
         """Contacts, grasp map and external wrench at pose q."""
@@ -293,7 +294,6 @@ class Mechanics:
         positions = np.zeros((len(sc.drones), 2))
         thrusts = np.zeros((len(sc.drones), 2))
         reason = None
-        obj_polys = self.object_polygons_world(q)
         for j, (d, c) in enumerate(zip(sc.drones, state.att)):
             p_w = q[:2] + r @ c.point
             f = forces[j]
@@ -304,26 +304,33 @@ class Mechanics:
                 f = np.zeros(2)
                 forces[j] = f
                 keep = previous is not None and np.linalg.norm(previous[j] - p_w) <= d.cable_length - 1e-9
-                if keep and self._position_free(previous[j], obj_polys):
+                if keep and self._position_free(previous[j], q):
                     positions[j] = previous[j]
                 else:
                     positions[j] = p_w + np.array([0.0, SLACK_FRACTION * d.cable_length])
             thrusts[j] = f + np.array([0.0, d.mass * sc.gravity])
             if reason is None:
-                reason = self._limit_violation(d, positions[j], thrusts[j], obj_polys)
+                reason = self._limit_violation(d, positions[j], thrusts[j], q)
         return DroneState(positions, thrusts, forces, reason)
 
-    def _position_free(self, p, obj_polys) -> bool:
-        return not any(point_in_polygon(p, poly, tol=DRONE_RADIUS) for poly in self._world_polys + obj_polys)
+    def _position_free(self, p, q) -> bool:
+        """A drone at world point p is clear (by DRONE_RADIUS) of the environment and of the object at q."""
+        x, y = float(p[0]), float(p[1])
+        if any(h.contains(x, y, DRONE_RADIUS) for h in self._env_planes):
+            return False
+        c, s = math.cos(q[2]), math.sin(q[2])
+        dx, dy = x - q[0], y - q[1]
+        bx, by = c * dx + s * dy, -s * dx + c * dy
+        return not any(h.contains(bx, by, DRONE_RADIUS) for h in self._obj_planes)
 
-    def _limit_violation(self, d, pos, thrust, obj_polys) -> Optional[str]:
+    def _limit_violation(self, d, pos, thrust, q) -> Optional[str]:
         t = float(np.linalg.norm(thrust))
         if t > d.max_thrust:
             return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N"
         tilt = math.acos(max(-1.0, min(1.0, thrust[1] / t))) if t > 0 else 0.0
         if tilt > d.max_tilt:
             return f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad"
-        if not self._position_free(pos, obj_polys):
+        if not self._position_free(pos, q):
             return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object"
         return None
 

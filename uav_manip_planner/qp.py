@@ -79,7 +79,7 @@ class QPSolver:
         if A is None or A.shape[0] == 0:
             return self._solve(H, g, None, None, C, l)
         u, sv, vt = np.linalg.svd(A)
-        rank = int(np.sum(sv > 1e-10 * max(1.0, sv[0])))
+        rank = int(np.count_nonzero(sv > 1e-10 * max(1.0, sv[0])))
         x0 = vt[:rank].T @ ((u[:, :rank].T @ b) / sv[:rank])
         if np.max(np.abs(A @ x0 - b)) > FEASIBILITY_TOL:
             return None

@@ -219,6 +219,26 @@ def point_in_polygon(p, poly: np.ndarray, tol: float = 0.0) -> bool:
     return bool(np.all(cross / np.hypot(e[:, 0], e[:, 1]) >= -tol))
 
 
+class HalfPlanes:
+    """A convex counter-clockwise polygon as inward unit half-planes a x + b y >= c, for fast
+    point tests in plain Python (the hot path tests single points against small polygons)."""
+
+    def __init__(self, poly: np.ndarray):
+        self.planes = []
+        for (x0, y0), (x1, y1) in zip(poly, np.roll(poly, -1, axis=0)):
+            n = math.hypot(x1 - x0, y1 - y0)
+            a, b = -(y1 - y0) / n, (x1 - x0) / n
+            self.planes.append((float(a), float(b), float(a * x0 + b * y0)))
+        self.lo = (float(poly[:, 0].min()), float(poly[:, 1].min()))
+        self.hi = (float(poly[:, 0].max()), float(poly[:, 1].max()))
+
+    def contains(self, x: float, y: float, tol: float = 0.0) -> bool:
+        """Inside, or within tol of the polygon (the same test as point_in_polygon)."""
+        if not (self.lo[0] - tol <= x <= self.hi[0] + tol and self.lo[1] - tol <= y <= self.hi[1] + tol):
+            return False
+        return all(a * x + b * y >= c - tol for a, b, c in self.planes)
+
+
 def _entry(data: dict, lib: dict, key: str, section: str, path: str, lib_path: str):
     value = data.get(key, ...)
     if value is ...:
