@@ -82,3 +82,30 @@ def test_contact_identity_follows_the_feature():
     assert _carry_modes(flat, ("separate", "fixed"), tipped) == ("fixed",)  # the lifted corner is gone
     assert _carry_modes(flat, ("fixed", "fixed"), tipped) is None  # a fixed contact may not be lost
     assert _carry_modes(flat, ("fixed", "fixed"), m.state([1.0, 1.5, 0.0])) is None  # contacts lost
+
+
+def test_free_tipping_pivots_on_the_table():
+    """square_on_surface 2 is free to lift, yet the greedy extension keeps a contact-keeping motion
+    among the ones it follows: the square is turned while a corner stays fixed on the table."""
+    opts = api.planner_options("default")
+    assert opts.contact_motion
+    r = api.plan("square_on_surface", "2", options=opts, seed=0)
+    assert r.success and check_plan(r.document) == []
+    pivots = [w for w in r.document["waypoints"] if abs(w["object_pose"][2]) > 0.1 and any(
+        c["type"] == "environment" and c["mode"] == "fixed" for c in w["contacts"])]
+    assert pivots
+    for w in pivots:  # the fixed corner is on the table (y = 0), the square above it
+        fixed = [c for c in w["contacts"] if c["type"] == "environment" and c["mode"] == "fixed"]
+        assert all(abs(c["point"][1]) < 0.01 for c in fixed)
+
+
+def test_a_contact_keeping_motion_is_moved_into_the_followed_ones():
+    from uav_manip_planner.manifold_planner import ManifoldRRT
+    air = [[0.1, None, False, [("separate", "separate")]], [0.2, None, False, [("separate", "separate")]]]
+    pivot = [0.5, None, False, [("fixed", "separate")]]
+    groups = air + [pivot]
+    ManifoldRRT._keep_contact_motion(groups, 2)
+    assert groups[1] is pivot and len(groups) == 3
+    groups = [pivot] + air  # already among the first two: unchanged
+    ManifoldRRT._keep_contact_motion(groups, 2)
+    assert groups[0] is pivot

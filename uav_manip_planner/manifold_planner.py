@@ -33,6 +33,11 @@
   translational part (omega = 0) is tried: a square that one cable can hold
   only level is then carried level instead of being turned into poses no
   cable can hold (square_with_single_drone 5).
+- Use of the world. Where an extension follows only its few closest motions
+  (towards the goal) and none of them keeps an environment contact, the
+  closest motion that does (a pivot, a slide) replaces the last of them
+  (``contact_motion``): a square free to be lifted is still tipped on the
+  table (square_on_surface 2).
 - Goal connection. After each extension towards a sample, the new node
   closest to the goal is extended towards the goal.
 - Dead ends. A node whose expansions failed ``dead_after`` times in a row is
@@ -284,8 +289,11 @@ class ManifoldRRT(RRT):
                     groups.append([self.twist_norm(v_o - v_d), v_o, translation_only, [env_modes]])
         # the motions closest to the wanted one first; at most modes_per_extension of them
         groups.sort(key=lambda g: g[0])
+        limit = self.motions_to_try(q_rand)
+        if self.opt.contact_motion and st.env:
+            self._keep_contact_motion(groups, limit)
         prev_att, prev_drones = self._edge_state(near, len(st.att))
-        extended, limit = 0, self.motions_to_try(q_rand)
+        extended = 0
         for _, v_o, translation_only, mode_list in groups:
             if extended >= limit or (deadline is not None and deadline()):
                 break
@@ -303,6 +311,18 @@ class ManifoldRRT(RRT):
         else:
             self._fails[i_near] = 0
         return added
+
+    @staticmethod
+    def _keep_contact_motion(groups: list, limit: int) -> None:
+        """Move the closest motion that keeps an environment contact (pivot, slide) into the first
+        ``limit`` when none of them does: a greedy extension then uses the world, not only the air."""
+        def keeps(g):
+            return any(any(m != "separate" for m in e) for e in g[3])
+        if not groups or any(keeps(g) for g in groups[:limit]):
+            return
+        k = next((i for i, g in enumerate(groups) if keeps(g)), None)
+        if k is not None:
+            groups.insert(max(0, limit - 1), groups.pop(k))
 
     def extend_along(self, i_from: int, st: PoseState, env_modes: Tuple[str, ...], v_o, target,
                      translation_only: bool, deadline=None, allow_duplicate: bool = False,

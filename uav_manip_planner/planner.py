@@ -62,6 +62,7 @@ class PlannerOptions:
     goal_motions: int = 1_000_000
     goal_first: bool = False
     goal_extension: float = 0.0
+    contact_motion: bool = False
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -77,7 +78,7 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               effort_weight=1.0, shortcut=True, refine_iterations=0, dead_after=3,
                               modes_per_extension=100, land_reach=4.0, goal_connect=6,
                               shortcut_tries=1, goal_motions=2, goal_first=True,
-                              goal_extension=8.0),
+                              goal_extension=8.0, contact_motion=True),
 }
 
 
