@@ -19,7 +19,9 @@ uav_manip_planner:
     # Its start, goal and goal radius are the defaults of a request.
     variant: "1"
     # Planner options by name: "report" (the report's algorithm and
-    # settings) or "default" (with the improvements).
+    # settings), "default" (with the improvements) or "quasidynamic"
+    # (default, plus quasi-dynamic steps where no static forces hold the
+    # object; plan contract version 2, docs/decisions.md).
     planner: default
     # Random seed of the planner, >= 0: same scenario, options and seed give
     # the same plan (as `uav-manip-plan` and `api.plan`).

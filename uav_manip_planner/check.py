@@ -7,7 +7,8 @@ lengths and directions, thrust and tilt limits, drone positions outside the
 environment and the object, overlap depth (separating axes), and the motion
 between consecutive waypoints (fixed contacts stay, sliding ones slide the
 named way, to within max_penetration across the surface; no passing
-through anything).
+through anything). A quasi-dynamic waypoint (version 2) is checked against
+M v / h instead of equilibrium, and its next waypoint against the twist.
 
 ``check_plan(doc)`` returns a list of violations (empty: the plan is valid);
 ``python -m uav_manip_planner.check plan.json`` prints them.
@@ -62,16 +63,23 @@ def _inside(p, poly, margin=0.0) -> bool:
     return bool(np.all(cross > margin))
 
 
-def _interp(p0, p1, t):
-    """Pose on the constant-body-twist motion from p0 to p1 ((3.7)-(3.8)), without the planner's code."""
-    th0 = p0[2]
+def _log(p0, p1):
+    """The body twist (v_x, v_y, omega) that moves p0 to p1 in unit time ((3.6)-(3.8)), without the
+    planner's code."""
     dth = (p1[2] - p0[2] + math.pi) % (2 * math.pi) - math.pi
-    dp = _rot(-th0) @ (np.asarray(p1[:2]) - np.asarray(p0[:2]))
+    dp = _rot(-p0[2]) @ (np.asarray(p1[:2]) - np.asarray(p0[:2]))
     if abs(dth) < 1e-9:
-        v = dp
-    else:
-        a, b = math.sin(dth) / dth, (1 - math.cos(dth)) / dth
-        v = np.linalg.solve(np.array([[a, -b], [b, a]]), dp)
+        return np.array([dp[0], dp[1], dth])
+    a, b = math.sin(dth) / dth, (1 - math.cos(dth)) / dth
+    v = np.linalg.solve(np.array([[a, -b], [b, a]]), dp)
+    return np.array([v[0], v[1], dth])
+
+
+def _interp(p0, p1, t):
+    """Pose on the constant-body-twist motion from p0 to p1 ((3.7)-(3.8))."""
+    th0 = p0[2]
+    tw = _log(p0, p1)
+    v, dth = tw[:2], tw[2]
     w = dth * t
     if abs(w) < 1e-12:
         move = v * t
@@ -80,6 +88,31 @@ def _interp(p0, p1, t):
         move = np.array([[a, -b], [b, a]]) @ v
     p = np.asarray(p0[:2]) + _rot(th0) @ move
     return np.array([p[0], p[1], th0 + w])
+
+
+def _check_quasi_dynamic(tag, qd, q, R, com, F, M, obj, scale, following) -> List[str]:
+    """A quasi-dynamic waypoint (plan version 2): from rest, the net force F and moment M (about the
+    world origin) give the object the body twist v over the time step h, (6.1) with dv/dt = v / h,
+    and the next waypoint lies on q exp(tau v), 0 < tau <= h."""
+    errs = []
+    v, h = np.asarray(qd["velocity"], float), float(qd["time_step"])
+    if not (h > 0 and np.all(np.isfinite(v))):
+        return [f"{tag}: quasi_dynamic: bad velocity {v.tolist()} or time step {h}"]
+    if following is None:
+        return [f"{tag}: the last waypoint must be static, not quasi-dynamic"]
+    c = np.asarray(obj["com"], float)
+    v_com = R @ (v[:2] + v[2] * np.array([-c[1], c[0]]))  # world velocity of the centre of mass
+    F_exp = obj["mass"] * v_com / h
+    M_exp = obj["inertia"] * v[2] / h + com[0] * F_exp[1] - com[1] * F_exp[0]
+    if np.linalg.norm(F - F_exp) > FORCE_TOL * scale or abs(M - M_exp) > FORCE_TOL * scale * 10:
+        errs.append(f"{tag}: quasi-dynamic residual {F.round(6).tolist()}, {M:.4g} is not M v / h = "
+                    f"{F_exp.round(6).tolist()}, {M_exp:.4g}")
+    step = _log(q, np.asarray(following["object_pose"], float))
+    tau = float(step @ v / (v @ v)) if v @ v > 0 else 0.0
+    if not (0 < tau <= h * (1 + 1e-9)) or np.linalg.norm(step - tau * v) > 1e-6 * max(1.0, np.linalg.norm(step)):
+        errs.append(f"{tag}: the next waypoint is not reached by the twist {v.round(6).tolist()} within "
+                    f"{h} s (tau {tau:.4g})")
+    return errs
 
 
 def check_plan(doc: dict) -> List[str]:
@@ -120,7 +153,11 @@ def check_plan(doc: dict) -> List[str]:
             F += f
             M += p[0] * f[1] - p[1] * f[0]
         scale = max(1.0, obj["mass"] * g)
-        if np.linalg.norm(F) > FORCE_TOL * scale or abs(M) > FORCE_TOL * scale * 10:
+        qd = w.get("quasi_dynamic")
+        if qd is not None:  # version 2: the residual is the rate of momentum the step starts with
+            errs += _check_quasi_dynamic(tag, qd, q, R, com, F, M, obj, scale,
+                                         wps[k + 1] if k + 1 < len(wps) else None)
+        elif np.linalg.norm(F) > FORCE_TOL * scale or abs(M) > FORCE_TOL * scale * 10:
             errs.append(f"{tag}: not in equilibrium: force residual {F.round(8).tolist()}, moment {M:.2e}")
         polys = [_poly_world(p, q) for p in obj["polygons"]]
         for poly in polys:

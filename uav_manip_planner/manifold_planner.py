@@ -299,7 +299,7 @@ class ManifoldRRT(RRT):
                 break
             for env_modes in mode_list:
                 first = self.forces_for(st, env_modes, prev_att, prev_drones, allow_jump=True)
-                if first is None:
+                if first is None and not self.opt.quasi_dynamic:
                     continue
                 new = self.extend_along(i_near, st, env_modes, v_o, q_rand, translation_only, deadline,
                                         first=first)
@@ -345,8 +345,14 @@ class ManifoldRRT(RRT):
                     break  # v_o = 0: the manifold's closest point to the target
             chosen = first if first is not None and not added else \
                 self.forces_for(st, env_modes, prev_att, prev_drones)
+            motion = None
+            if chosen is None and self.opt.quasi_dynamic:
+                chosen, motion = self.quasi_dynamic_step(st, env_modes, target, translation_only, prev_att,
+                                                         prev_drones)
+                v_o = motion[0] if motion is not None else v_o
             if chosen is None:
-                if added:  # this pose cannot be held: reach the next contact event from the last one
+                if added and self.nodes[added[-1]].motion is None:
+                    # this pose cannot be held: reach the next contact event from the last one
                     added += self._land(added[-1], last_v)
                 break
             if chosen[3]:  # the drones must move first: transfer waypoints at this pose
@@ -358,20 +364,20 @@ class ManifoldRRT(RRT):
                 prev_drones = self.nodes[parent].drones.positions
             modes, lam, ds, _ = chosen
             length = self.twist_norm(v_o)
-            dt = min(self.opt.vb_time, self.opt.step / length)
+            dt = min(self.opt.vb_time if motion is None else motion[1], self.opt.step / length)
             event, clear = self._scan(st, v_o, dt)
             if not clear:
                 break
             if event is not None:
                 dt = event  # stop on the pose where the contact set changes (6.1)
             q_new = se2.integrate(st.q, v_o, dt)
-            new_state = self.check_validity(q_new)
+            new_state = self.check_validity(q_new) if motion is None else self.check_pose(q_new)
             if new_state is None:
                 break
             last_v = v_o
             step_len = length * dt
             idx = self.add_node(Node(q_new, parent, modes, ds, lam,
-                                     self.nodes[parent].cost + self.edge_cost(step_len, ds.thrusts)),
+                                     self.nodes[parent].cost + self.edge_cost(step_len, ds.thrusts), motion),
                                 allow_duplicate)
             if idx is None:
                 break
@@ -389,6 +395,31 @@ class ManifoldRRT(RRT):
                 break  # the contact set changed
             st = new_state
         return added
+
+    def quasi_dynamic_step(self, st: PoseState, env_modes: Tuple[str, ...], target, translation_only: bool,
+                           previous_att: Optional[Modes], previous_drones: Optional[np.ndarray]):
+        """The quasi-dynamic option (6.5) where no static forces hold the object: the forces whose
+        unbalanced wrench moves it towards target within one time step h (mechanics
+        .solve_quasi_dynamic), attachment modes by preference, drones valid and within
+        max_drone_jump. Returns ((modes, lambda, drones, False), (v_o, h)) or (None, None). The wanted twist
+        covers at most one ``step`` in the time step."""
+        h = self.opt.qd_time_step
+        v_d = self.steer(st.q, target, translation_only)
+        norm = self.twist_norm(v_d)
+        if norm < self.opt.velocity_threshold:
+            return None, None
+        v_d = v_d * min(1.0, self.opt.step / norm) / h
+        for att in self.att_mode_order(len(st.att), previous_att):
+            modes = tuple(env_modes) + att
+            sol = self.mech.solve_quasi_dynamic(st, modes, v_d, h)
+            if sol is None or np.max(np.abs(sol[0])) * h < self.opt.velocity_threshold:
+                continue
+            ds = self.mech.drones(st, modes, sol[1], previous_drones)
+            if not ds.valid or (previous_drones is not None and
+                                self._jump(previous_drones, ds.positions) > self.opt.max_drone_jump):
+                continue
+            return (modes, sol[1], ds, False), (sol[0], h)
+        return None, None
 
     def _scan(self, st: PoseState, v, dt_max: float) -> Tuple[Optional[float], bool]:
         """Walk the motion st.q exp(t v), 0 < t <= dt_max, every ``collision_substep``: returns
@@ -433,7 +464,7 @@ class ManifoldRRT(RRT):
             return []
         length = self.twist_norm(v) * dt
         idx = self.add_node(Node(q, node.parent, node.modes, node.drones, node.forces,
-                                 parent.cost + self.edge_cost(length, node.drones.thrusts)))
+                                 parent.cost + self.edge_cost(length, node.drones.thrusts), node.motion))
         return [] if idx is None else [idx]
 
     # ---------------------------------------------------------------- shortcuts (6.3)

@@ -252,6 +252,39 @@ class Mechanics:
         A, b, C, l = velocity_constraints(state, modes)
         return self.solver.solve(np.eye(3), -np.asarray(v_d, float), A, b, C, l)
 
+    def mass_matrix(self) -> np.ndarray:
+        """The object's inertia for a body twist (v_x, v_y, omega) at the body origin: kinetic energy
+        1/2 v^T M v, with the centre of mass c and the inertia about it of the homogeneous polygons."""
+        obj = self.scenario.obj
+        cx, cy = obj.com
+        m = obj.mass
+        return m * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) + \
+            np.diag([0.0, 0.0, obj.inertia])
+
+    def solve_quasi_dynamic(self, state: PoseState, modes: Modes, v_d, h: float,
+                            eps: float = 1e-4) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """The quasi-dynamic step (6.1) with time step h: (v_o, lambda) or None.
+
+        (3.19) becomes M v_o / h = G lambda + F_e: the object starts the step at
+        rest and the unbalanced wrench gives it the body twist v_o (velocity
+        products vanish at rest). One QP over (v_o, lambda): the twist closest
+        to v_d, least-norm forces (weight eps), the contact modes' force
+        constraints (3.17)-(3.18) and velocity constraints (3.22)-(3.24).
+        """
+        A_f, b_f, C_f, l_f = force_constraints(state, modes)
+        A_v, b_v, C_v, l_v = velocity_constraints(state, modes[:len(state.env)])
+        n = A_f.shape[1]
+        z = lambda rows, cols: np.zeros((rows, cols))
+        dyn = np.hstack([-self.mass_matrix() / h, state.G])  # G lambda - M v / h = -F_e
+        A = np.vstack([dyn, np.hstack([z(A_f.shape[0] - 3, 3), A_f[3:]]), np.hstack([A_v, z(A_v.shape[0], n)])])
+        b = np.concatenate([b_f, b_v])
+        C = np.vstack([np.hstack([z(C_f.shape[0], 3), C_f]), np.hstack([C_v, z(C_v.shape[0], n)])])
+        l = np.concatenate([l_f, l_v])
+        H = np.diag(np.concatenate([np.ones(3), np.full(n, eps)]))
+        g = np.concatenate([-np.asarray(v_d, float), np.zeros(n)])
+        x = self.solver.solve(H, g, A, b, C, l)
+        return None if x is None else (x[:3], x[3:])
+
     def static_modes(self, state: PoseState) -> Modes:
         """The report's validity modes: every environment contact fixed, every cable strained."""
         return ("fixed",) * len(state.env) + ("strained",) * len(state.att)

@@ -6,6 +6,14 @@ every contact's mode and force (world frame) of the motion from waypoint k
 to k + 1. The last waypoint has no motion after it: it carries a static
 equilibrium (fixed or separate environment contacts, strained or loose
 cables) that respects the drone limits.
+
+Version 2 (plans of the quasi-dynamic option, 6.5) adds to a waypoint whose
+forces do not balance the weight ``"quasi_dynamic": {"velocity": v_o,
+"time_step": h}``: starting at rest, the unbalanced wrench gives the object
+the body twist v_o, M v_o / h = G lambda + F_e, and the object moves
+q_{k+1} = q_k exp(tau v_o) for some 0 < tau <= h (a step ends early at a
+contact event). Waypoints without the key are static as in version 1, and a
+plan without any such waypoint is written as version 1.
 """
 from __future__ import annotations
 
@@ -23,14 +31,16 @@ from .scenario import Scenario
 FORMAT = "uav_manip_planner/plan"
 TREE_FORMAT = "uav_manip_planner/tree"
 VERSION = 1
+VERSION_QUASI_DYNAMIC = 2
 
 
 def _r(x, nd=12):
     return np.round(np.asarray(x, float), nd).tolist()
 
 
-def waypoint_dict(mech: Mechanics, st: PoseState, modes: Modes, lam: np.ndarray, drones) -> Dict[str, Any]:
-    """One waypoint of the plan document."""
+def waypoint_dict(mech: Mechanics, st: PoseState, modes: Modes, lam: np.ndarray, drones,
+                  motion=None) -> Dict[str, Any]:
+    """One waypoint of the plan document (``motion``: (v_o, h) of a quasi-dynamic step)."""
     q = st.q
     r = rotation(q[2])
     forces = mech.world_forces(st, lam)
@@ -43,8 +53,11 @@ def waypoint_dict(mech: Mechanics, st: PoseState, modes: Modes, lam: np.ndarray,
         f = forces[n_env + j] if modes[n_env + j] == "strained" else np.zeros(2)
         contacts.append({"type": "attachment", "drone": j, "point": _r(q[:2] + r @ c.point),
                          "mode": modes[n_env + j], "force": _r(f)})
-    return {"object_pose": _r(q), "drone_positions": _r(drones.positions), "thrusts": _r(drones.thrusts),
-            "contacts": contacts}
+    out = {"object_pose": _r(q), "drone_positions": _r(drones.positions), "thrusts": _r(drones.thrusts),
+           "contacts": contacts}
+    if motion is not None:
+        out["quasi_dynamic"] = {"velocity": _r(motion[0]), "time_step": float(motion[1])}
+    return out
 
 
 def build_waypoints(mech: Mechanics, result: TreeResult) -> List[Dict[str, Any]]:
@@ -56,7 +69,7 @@ def build_waypoints(mech: Mechanics, result: TreeResult) -> List[Dict[str, Any]]
         st = mech.state(nodes[idx].pose)
         if k + 1 < len(path):
             child = nodes[path[k + 1]]
-            out.append(waypoint_dict(mech, st, child.modes, child.forces, child.drones))
+            out.append(waypoint_dict(mech, st, child.modes, child.forces, child.drones, child.motion))
             previous = child.drones.positions
             continue
         hold = mech.static_hold(st, previous)
@@ -74,8 +87,11 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
              "path_nodes": st.path_nodes, "min_goal_distance": st.min_goal_distance, "qp_solves": st.qp_solves,
              "qp_time_s": st.qp_seconds}
     stats.update(extra_stats or {})
+    if waypoints is None:
+        waypoints = build_waypoints(mech, result)
+    dynamic = any("quasi_dynamic" in w for w in waypoints)
     return {
-        "format": FORMAT, "version": VERSION,
+        "format": FORMAT, "version": VERSION_QUASI_DYNAMIC if dynamic else VERSION,
         "scenario": scenario.name, "variant": scenario.variant, "planner": planner,
         "request": {"start": _r(result.start), "goal": _r(result.goal), "goal_radius": result.goal_radius,
                     **request},
@@ -83,13 +99,14 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
         "stats": stats,
         "gravity": scenario.gravity,
         "max_penetration": scenario.max_penetration,
-        "object": {"mass": scenario.obj.mass, "com": _r(scenario.obj.com), "friction": scenario.obj.friction,
+        "object": {"mass": scenario.obj.mass, "com": _r(scenario.obj.com), "inertia": scenario.obj.inertia,
+                   "friction": scenario.obj.friction,
                    "polygons": [_r(p) for p in scenario.obj.polygons]},
         "drones": [{"name": d.name, "mass": d.mass, "max_thrust": d.max_thrust, "max_tilt": d.max_tilt,
                     "cable_length": d.cable_length, "attachment": _r(d.attachment)} for d in scenario.drones],
         "environment": [{"name": s.name, "friction": s.friction, "vertices": _r(s.vertices)}
                         for s in scenario.environment],
-        "waypoints": build_waypoints(mech, result) if waypoints is None else waypoints,
+        "waypoints": waypoints,
     }
 
 

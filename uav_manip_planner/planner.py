@@ -63,6 +63,8 @@ class PlannerOptions:
     goal_first: bool = False
     goal_extension: float = 0.0
     contact_motion: bool = False
+    quasi_dynamic: bool = False
+    qd_time_step: float = 0.3
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -80,6 +82,9 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               shortcut_tries=1, goal_motions=2, goal_first=True,
                               goal_extension=8.0, contact_motion=True),
 }
+# The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
+# step, the forces that give it the step's motion (manifold_planner.ManifoldRRT.quasi_dynamic_step).
+PLANNERS["quasidynamic"] = PLANNERS["default"].with_overrides(name="quasidynamic", quasi_dynamic=True)
 
 
 @dataclass
@@ -91,6 +96,7 @@ class Node:
     drones: Optional[DroneState] = None
     forces: Optional[np.ndarray] = None
     cost: float = 0.0
+    motion: Optional[Tuple[np.ndarray, float]] = None  # quasi-dynamic edge: (body twist v_o, time step h)
 
 
 @dataclass
@@ -181,9 +187,9 @@ class RRT:
                 return False
         return True
 
-    def check_validity(self, q_new) -> Optional[PoseState]:
-        """check-validity (algorithm 2): no overlap beyond the tolerance, and static feasibility with
-        every environment contact fixed and every cable strained. Returns the new pose's state."""
+    def check_pose(self, q_new) -> Optional[PoseState]:
+        """The geometric part of check-validity: in the bounds, no overlap beyond the tolerance, and
+        touching the environment where the scenario requires it. Returns the pose's state."""
         if not self.in_bounds(q_new):
             return None
         st = self.mech.state(q_new)
@@ -191,7 +197,13 @@ class RRT:
             return None
         if self.sc.require_contact and not st.env:
             return None
-        if self.mech.solve_forces(st, self.mech.static_modes(st)) is None:
+        return st
+
+    def check_validity(self, q_new) -> Optional[PoseState]:
+        """check-validity (algorithm 2): no overlap beyond the tolerance, and static feasibility with
+        every environment contact fixed and every cable strained. Returns the new pose's state."""
+        st = self.check_pose(q_new)
+        if st is None or self.mech.solve_forces(st, self.mech.static_modes(st)) is None:
             return None
         return st
 

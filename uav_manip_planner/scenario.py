@@ -53,6 +53,7 @@ class ManipulableObject:
     friction: float
     polygons: List[np.ndarray]
     com: np.ndarray
+    inertia: float = 0.0  # moment of inertia about the centre of mass [kg m^2]
 
 
 @dataclass
@@ -211,6 +212,14 @@ def polygon_centroid_area(poly: np.ndarray) -> Tuple[np.ndarray, float]:
     return c, area
 
 
+def polygon_second_moment(poly: np.ndarray) -> float:
+    """Polar second moment of area of a counter-clockwise polygon about the origin (int r^2 dA)."""
+    x, y = poly[:, 0], poly[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    return float((cross * (x * x + x * xn + xn * xn + y * y + y * yn + yn * yn)).sum()) / 12.0
+
+
 def point_in_polygon(p, poly: np.ndarray, tol: float = 0.0) -> bool:
     """True when p lies inside the convex counter-clockwise polygon, or within tol of it."""
     e = np.roll(poly, -1, axis=0) - poly
@@ -275,9 +284,11 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     cas = [polygon_centroid_area(p) for p in polygons]
     total = sum(a for _, a in cas)
     com = sum(c * a for c, a in cas) / total
-    obj = ManipulableObject(
-        name=str(obj_name), mass=_number(obj_data, "mass", obj_path, obj_where, lo=0.0, lo_open=True),
-        friction=_number(obj_data, "friction", obj_path, obj_where, lo=0.0), polygons=polygons, com=com)
+    mass = _number(obj_data, "mass", obj_path, obj_where, lo=0.0, lo_open=True)
+    second = sum(polygon_second_moment(p) for p in polygons)  # about the body origin, per unit density
+    inertia = mass * (second / total - float(com @ com))
+    obj = ManipulableObject(name=str(obj_name), mass=mass, polygons=polygons, com=com, inertia=inertia,
+                            friction=_number(obj_data, "friction", obj_path, obj_where, lo=0.0))
 
     models = lib.get("drone_models", {}) if isinstance(lib, dict) else {}
     drones_data = _get(data, "drones", list, path)
