@@ -261,21 +261,22 @@ class ManifoldRRT(RRT):
         return node.modes[len(node.modes) - n_att:], node.drones.positions
 
     # ---------------------------------------------------------------- extension (6.1)
-    def steer(self, q, target, translation_only: bool) -> np.ndarray:
+    def steer(self, q, target, kind: str = "full") -> np.ndarray:
+        """The wanted body twist towards target: all of it ("full") or its translation (omega = 0,
+        "translation")."""
         v = se2.body_velocity(q, target, self.opt.vb_time)
-        if translation_only:
-            v = v.copy()
-            v[2] = 0.0
+        if kind == "translation":
+            v = np.array([v[0], v[1], 0.0])
         return v
 
     def extend(self, i_near: int, q_rand, deadline: Optional[Callable[[], bool]] = None) -> List[int]:
         near = self.nodes[i_near]
         st = self.mech.state(near.pose)
         added: List[int] = []
-        steers = [False, True] if self.opt.translation_steer else [False]
-        groups: List[list] = []  # [distance to the wanted motion, v_o, translation_only, [env modes]]
-        for translation_only in steers:
-            v_d = self.steer(near.pose, q_rand, translation_only)
+        steers = ["full", "translation"] if self.opt.translation_steer else ["full"]
+        groups: List[list] = []  # [distance to the wanted motion, v_o, steer kind, [env modes]]
+        for kind in steers:
+            v_d = self.steer(near.pose, q_rand, kind)
             if np.max(np.abs(v_d)) < self.opt.velocity_threshold:
                 continue
             for env_modes in self.env_mode_list(st):
@@ -286,7 +287,7 @@ class ManifoldRRT(RRT):
                 if same is not None:
                     same[3].append(env_modes)  # the same motion; its forces may differ
                 else:
-                    groups.append([self.twist_norm(v_o - v_d), v_o, translation_only, [env_modes]])
+                    groups.append([self.twist_norm(v_o - v_d), v_o, kind, [env_modes]])
         # the motions closest to the wanted one first; at most modes_per_extension of them
         groups.sort(key=lambda g: g[0])
         limit = self.motions_to_try(q_rand)
@@ -294,14 +295,14 @@ class ManifoldRRT(RRT):
             self._keep_contact_motion(groups, limit)
         prev_att, prev_drones = self._edge_state(near, len(st.att))
         extended = 0
-        for _, v_o, translation_only, mode_list in groups:
+        for _, v_o, kind, mode_list in groups:
             if extended >= limit or (deadline is not None and deadline()):
                 break
             for env_modes in mode_list:
                 first = self.forces_for(st, env_modes, prev_att, prev_drones, allow_jump=True)
                 if first is None and not self.opt.quasi_dynamic:
                     continue
-                new = self.extend_along(i_near, st, env_modes, v_o, q_rand, translation_only, deadline,
+                new = self.extend_along(i_near, st, env_modes, v_o, q_rand, kind, deadline,
                                         first=first)
                 added += new
                 extended += bool(new)
@@ -325,7 +326,7 @@ class ManifoldRRT(RRT):
             groups.insert(max(0, limit - 1), groups.pop(k))
 
     def extend_along(self, i_from: int, st: PoseState, env_modes: Tuple[str, ...], v_o, target,
-                     translation_only: bool, deadline=None, allow_duplicate: bool = False,
+                     kind: str, deadline=None, allow_duplicate: bool = False,
                      first=None) -> List[int]:
         """Follow one environment mode from node i_from towards target; return the nodes added.
 
@@ -339,7 +340,7 @@ class ManifoldRRT(RRT):
             if deadline is not None and deadline():
                 break
             if added:
-                v_d = self.steer(st.q, target, translation_only)
+                v_d = self.steer(st.q, target, kind)
                 v_o = self.mech.solve_velocity(st, env_modes, v_d)
                 if v_o is None or np.max(np.abs(v_o)) < self.opt.velocity_threshold:
                     break  # v_o = 0: the manifold's closest point to the target
@@ -347,7 +348,7 @@ class ManifoldRRT(RRT):
                 self.forces_for(st, env_modes, prev_att, prev_drones)
             motion = None
             if chosen is None and self.opt.quasi_dynamic:
-                chosen, motion = self.quasi_dynamic_step(st, env_modes, target, translation_only, prev_att,
+                chosen, motion = self.quasi_dynamic_step(st, env_modes, target, kind, prev_att,
                                                          prev_drones)
                 v_o = motion[0] if motion is not None else v_o
             if chosen is None:
@@ -396,7 +397,7 @@ class ManifoldRRT(RRT):
             st = new_state
         return added
 
-    def quasi_dynamic_step(self, st: PoseState, env_modes: Tuple[str, ...], target, translation_only: bool,
+    def quasi_dynamic_step(self, st: PoseState, env_modes: Tuple[str, ...], target, kind: str,
                            previous_att: Optional[Modes], previous_drones: Optional[np.ndarray]):
         """The quasi-dynamic option (6.5) where no static forces hold the object: the forces whose
         unbalanced wrench moves it towards target within one time step h (mechanics
@@ -404,7 +405,7 @@ class ManifoldRRT(RRT):
         max_drone_jump. Returns ((modes, lambda, drones, False), (v_o, h)) or (None, None). The wanted twist
         covers at most one ``step`` in the time step."""
         h = self.opt.qd_time_step
-        v_d = self.steer(st.q, target, translation_only)
+        v_d = self.steer(st.q, target, kind)
         norm = self.twist_norm(v_d)
         if norm < self.opt.velocity_threshold:
             return None, None
@@ -507,13 +508,13 @@ class ManifoldRRT(RRT):
         The drones at the landing may not jump to those of b's outgoing edge (to ``after``)."""
         target = self.nodes[b].pose
         st = self.mech.state(self.nodes[a].pose)
-        v_d = self.steer(st.q, target, False)
+        v_d = self.steer(st.q, target)
         for env_modes in self.env_mode_list(st):
             v_o = self.mech.solve_velocity(st, env_modes, v_d)
             if v_o is None or self.twist_norm(v_o - v_d) > 1e-9:
                 continue  # b is not straight along this mode's manifold
             size = len(self.nodes)
-            added = self.extend_along(a, st, env_modes, v_o, target, False, allow_duplicate=True)
+            added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True)
             ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
             if ok and after is not None:
                 jump = np.linalg.norm(self.nodes[after].drones.positions - self.nodes[added[-1]].drones.positions,
@@ -529,7 +530,7 @@ class ManifoldRRT(RRT):
         end = self.nodes[added[-1]]
         nb = self.nodes[b]
         nb.parent = end.parent
-        nb.modes, nb.drones, nb.forces = end.modes, end.drones, end.forces
+        nb.modes, nb.drones, nb.forces, nb.motion = end.modes, end.drones, end.forces, end.motion
         delta = end.cost - nb.cost
         self._shift_costs(b, delta)
         self._truncate(added[-1])  # the landing node is b now
