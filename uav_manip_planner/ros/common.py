@@ -118,13 +118,15 @@ def variant_descriptor() -> ParameterDescriptor:
                                dynamic_typing=True)
 
 
-def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.8,
+def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.2,
         num_threads: Optional[int] = None) -> int:
     """Init rclpy, spin ``make_node()`` until SIGINT/SIGTERM, then stop it within ``exit_deadline`` s.
 
     rclpy's signal handlers shut the context down, which ends the spin. The
     node's ``stop()`` (if any) is then called; a watchdog makes the process
     exit with code 0 after ``exit_deadline`` seconds even if a thread hangs.
+    The deadline counts from the end of the spin, which comes a little after
+    the signal on a loaded machine: 1.2 s keeps the whole stop within 2 s.
     Returns the exit code (1 when the node could not be created).
     """
     import rclpy
