@@ -38,6 +38,10 @@
   closest motion that does (a pivot, a slide) replaces the last of them
   (``contact_motion``): a square free to be lifted is still tipped on the
   table (square_on_surface 2).
+- Quasi-dynamic option (6.5, ``quasi_dynamic``). Where no static forces hold
+  the object at a step, the forces whose unbalanced wrench moves it
+  (M v_o / h = G lambda + F_e, ``quasi_dynamic_step``); that step lasts at
+  most ``qd_time_step`` and its end pose needs no static equilibrium.
 - Goal connection. After each extension towards a sample, the new node
   closest to the goal is extended towards the goal.
 - Dead ends. A node whose expansions failed ``dead_after`` times in a row is
