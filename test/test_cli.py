@@ -27,8 +27,13 @@ def test_plan_writes_every_output_and_one_line(tmp_path):
     assert p.returncode == 0, p.stderr
     lines = p.stdout.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("success") and str(out) in lines[0]
+    mask = os.umask(0o022)
+    os.umask(mask)
     for name in ("plan.json", "tree.json", "summary.txt", "plan.png", "run.mcap"):
-        assert (out / name).stat().st_size > 0, name
+        st = (out / name).stat()
+        assert st.st_size > 0, name
+        assert st.st_mode & 0o777 == 0o666 & ~mask, (name, oct(st.st_mode))  # as a plain open() makes it
+    assert not list(out.glob("*.part")) and not list(out.glob("tmp*"))
     doc = json.loads((out / "plan.json").read_text())
     assert doc["success"] and doc["request"]["seed"] == 1 and check_plan(doc) == []
     # the CLI's plan is the Python API's plan
