@@ -114,3 +114,11 @@ def test_default_plans_stay_static_version_1():
     r = planned("square_with_single_drone", "5", "default")
     assert r.document["version"] == 1
     assert not any("quasi_dynamic" in w for w in r.document["waypoints"])
+
+
+def test_replay_labels_the_quasi_dynamic_waypoints():
+    from uav_manip_planner.recorder import state_markers
+    doc = planned("square_with_single_drone", "5", "quasidynamic", 1).document
+    for k, w in enumerate(doc["waypoints"]):
+        label = next(m["text"] for m in state_markers(doc, k, "world", 0)["markers"] if m["ns"] == "object/label")
+        assert label.startswith(f"waypoint {k + 1}/") and (("quasi-dynamic" in label) == ("quasi_dynamic" in w))

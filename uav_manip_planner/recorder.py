@@ -530,7 +530,8 @@ def state_markers(document: Dict[str, Any], k: int, frame_id: str, time_ns: int)
     polygon(s) at the waypoint pose, drones as spheres, cables from attachment
     to drone (strained: solid dark; loose: dashed magenta), thrust arrows at the
     drones, environment contact forces as arrows coloured by mode, and text
-    labels with each contact's mode.
+    labels with each contact's mode; the waypoint label says "quasi-dynamic"
+    where the forces set the object moving (plan version 2).
     """
     wp = document["waypoints"][k]
     q = _arr(wp["object_pose"], (3,))
@@ -547,7 +548,8 @@ def state_markers(document: Dict[str, Any], k: int, frame_id: str, time_ns: int)
     n_wp = len(document["waypoints"])
     markers.append(marker(frame_id, time_ns, "object/label", 0, TEXT_VIEW_FACING,
                           pose=plane_pose((q[0], q[1] + 0.1, 0.0)), scale=(0.0, 0.0, TEXT_HEIGHT),
-                          color=rgba(0.1, 0.1, 0.1), text=f"waypoint {k + 1}/{n_wp}"))
+                          color=rgba(0.1, 0.1, 0.1), text=f"waypoint {k + 1}/{n_wp}"
+                          + (" (quasi-dynamic)" if "quasi_dynamic" in wp else "")))
     positions = _arr(wp.get("drone_positions", []))
     thrusts = _arr(wp.get("thrusts", []))
     for i, p in enumerate(positions):
