@@ -142,7 +142,8 @@ def summarize(rows: List[dict], planners: List[str]) -> str:
 
 
 def chart(rows: List[dict], planners: List[str], path: str) -> None:
-    """A PNG: successes and median planning time per variant and planner."""
+    """A PNG of the comparison: successes, median planning time and mean drone effort per variant
+    and planner."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -151,23 +152,25 @@ def chart(rows: List[dict], planners: List[str], path: str) -> None:
         k = (r["scenario"], r["variant"])
         if k not in keys:
             keys.append(k)
-    fig, axes = plt.subplots(2, 1, figsize=(12, 7), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(12, 9), sharex=True)
     width = 0.8 / max(1, len(planners))
     x = np.arange(len(keys))
     for i, p in enumerate(planners):
-        succ, med = [], []
+        succ, med, effort = [], [], []
         for k in keys:
             rs = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p]
             succ.append(100.0 * sum(r["success"] for r in rs) / len(rs) if rs else 0)
             med.append(_pct(rs, "planning_time_s", 50) or np.nan)
-        axes[0].bar(x + i * width, succ, width, label=p)
-        axes[1].bar(x + i * width, med, width, label=p)
+            effort.append(_mean(rs, "effort", only_success=True) or np.nan)
+        for ax, values in zip(axes, (succ, med, effort)):
+            ax.bar(x + i * width, values, width, label=p)
     axes[0].set_ylabel("success [%]")
     axes[1].set_ylabel("median planning time [s]")
     axes[1].set_yscale("log")
-    axes[1].set_xticks(x + width * (len(planners) - 1) / 2)
-    axes[1].set_xticklabels([f"{k[0]}\n{k[1]}" for k in keys], rotation=60, ha="right", fontsize=7)
-    axes[0].legend()
+    axes[2].set_ylabel("mean effort [N x (3.9)]")
+    axes[2].set_xticks(x + width * (len(planners) - 1) / 2)
+    axes[2].set_xticklabels([f"{k[0]}\n{k[1]}" for k in keys], rotation=60, ha="right", fontsize=7)
+    axes[0].legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(planners), frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
