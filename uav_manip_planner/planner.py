@@ -75,7 +75,7 @@ class PlannerOptions:
 
 PLANNERS: Dict[str, PlannerOptions] = {
     "report": PlannerOptions(),
-    "default": PlannerOptions(name="default", algorithm="manifold", max_nodes=8000, step=0.15,
+    "default": PlannerOptions(name="default", algorithm="manifold", max_nodes=16000, step=0.15,
                               max_extension=1.0, max_drone_jump=1.0, translation_steer=True,
                               effort_weight=1.0, shortcut=True, refine_iterations=0, dead_after=3,
                               modes_per_extension=100, land_reach=4.0, goal_connect=6,
