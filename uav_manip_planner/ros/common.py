@@ -118,21 +118,26 @@ def variant_descriptor() -> ParameterDescriptor:
                                dynamic_typing=True)
 
 
-def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.2,
+def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
         num_threads: Optional[int] = None) -> int:
-    """Init rclpy, spin ``make_node()`` until SIGINT/SIGTERM, then stop it within ``exit_deadline`` s.
+    """Init rclpy, spin ``make_node()`` until SIGINT/SIGTERM, then stop it within ``exit_deadline`` s
+    of the signal.
 
-    rclpy's signal handlers shut the context down, which ends the spin. The
-    node's ``stop()`` (if any) is then called; a watchdog makes the process
-    exit with code 0 after ``exit_deadline`` seconds even if a thread hangs.
-    The deadline counts from the end of the spin, which comes a little after
-    the signal on a loaded machine: 1.2 s keeps the whole stop within 2 s.
-    Returns the exit code (1 when the node could not be created).
+    The executor spins in a thread; the main thread owns the signals (rclpy's
+    own handlers are not installed), so a signal is seen at once whatever the
+    executor threads do. The node's ``stop()`` (if any) is then called, the
+    executor shut down and the context with it; a watchdog started at the
+    signal makes the process exit with code 0 after ``exit_deadline`` seconds
+    even if a thread hangs. Returns the exit code (1 when the node could not be
+    created).
     """
+    import signal
+
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = make_node()
     except Exception as exc:  # noqa: BLE001 - a bad parameter or scenario: say why and exit 1
@@ -141,27 +146,46 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.2,
         return 1
     executor = MultiThreadedExecutor(num_threads=num_threads or 4)
     executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        def _force_exit() -> None:  # pragma: no cover - only when a thread hangs
-            sys.stderr.write("shutdown took too long: forced exit\n")
-            sys.stderr.flush()
-            os._exit(0)
+    stop, signalled = threading.Event(), threading.Event()
 
-        watchdog = threading.Timer(exit_deadline, _force_exit)
-        watchdog.daemon = True
-        watchdog.start()
+    def on_signal(signum, frame) -> None:
+        signalled.set()
+        stop.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
+
+    def spin() -> None:
         try:
-            if hasattr(node, "stop"):
-                node.stop()
-            executor.shutdown(timeout_sec=0.5)
-            node.destroy_node()
-        except KeyboardInterrupt:  # pragma: no cover - a second Ctrl-C
+            executor.spin()
+        except ExternalShutdownException:
             pass
+        except Exception:  # noqa: BLE001 - the executor torn down under a spin that is stopping
+            if not signalled.is_set():
+                raise
         finally:
-            rclpy.try_shutdown()
-            watchdog.cancel()
+            stop.set()
+
+    spinner = threading.Thread(target=spin, name="executor", daemon=True)
+    spinner.start()
+    while not stop.wait(0.05):
+        pass
+
+    def _force_exit() -> None:  # pragma: no cover - only when a thread hangs
+        sys.stderr.write("shutdown took too long: forced exit\n")
+        sys.stderr.flush()
+        os._exit(0)
+
+    watchdog = threading.Timer(exit_deadline, _force_exit)
+    watchdog.daemon = True
+    watchdog.start()
+    try:
+        if hasattr(node, "stop"):
+            node.stop()
+        executor.shutdown(timeout_sec=0.5)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        spinner.join(0.5)
+        watchdog.cancel()
     return 0
