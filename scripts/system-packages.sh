@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the project needs when they are missing: Node.js and
+# npm (the Foxglove parser checks of the tests) and the venv module of Python 3.
+# scripts/setup.sh calls it only when one of them is missing; it needs root or sudo.
+set -euo pipefail
+need=()
+command -v node >/dev/null 2>&1 || need+=(nodejs)
+command -v npm >/dev/null 2>&1 || need+=(npm)
+"${PYTHON:-python3}" -c "import venv, ensurepip" >/dev/null 2>&1 || need+=(python3-venv)
+[ ${#need[@]} -eq 0 ] && exit 0
+echo "setup: installing Debian packages: ${need[*]}" >&2
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${need[@]}"
