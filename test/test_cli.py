@@ -45,8 +45,9 @@ def test_plan_writes_every_output_and_one_line(tmp_path):
 
 def test_no_plan_exits_1_and_still_writes_the_plan(tmp_path):
     out = tmp_path / "fail"
-    p = run("uav-manip-plan", "square_with_single_drone", "--variant", "5", "--time-limit", "1", "--out", str(out),
-            "--no-mcap")
+    # the report's planner never leaves the start of this variant (its section 5.5.5)
+    p = run("uav-manip-plan", "square_with_single_drone", "--variant", "5", "--planner", "report",
+            "--time-limit", "1", "--out", str(out), "--no-mcap")
     assert p.returncode == 1, p.stderr
     doc = json.loads((out / "plan.json").read_text())
     assert doc["success"] is False and "time limit" in doc["reason"] and doc["waypoints"] == []

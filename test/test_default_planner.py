@@ -109,3 +109,25 @@ def test_a_contact_keeping_motion_is_moved_into_the_followed_ones():
     groups = [pivot] + air  # already among the first two: unchanged
     ManifoldRRT._keep_contact_motion(groups, 2)
     assert groups[0] is pivot
+
+
+def test_goal_extension_stops_in_the_air_where_the_tree_already_is():
+    """square_with_single_drone 4 is a level carry through the air. A goal-directed extension that
+    comes within goal_cover_radius of an existing node in the air stops there (that node's own goal
+    extensions have been tried); without the rule it goes on to the goal."""
+    from uav_manip_planner.manifold_planner import ManifoldRRT
+    from uav_manip_planner.planner import Node
+    from uav_manip_planner.scenario import load_scenario
+    sc = load_scenario("square_with_single_drone", "4")
+    for radius in (PLANNERS["default"].goal_cover_radius, 0.0):
+        opts = api.planner_options("default", goal_cover_radius=radius)
+        rrt = ManifoldRRT(sc, opts, sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+        mid = 0.5 * (sc.start + sc.goal)
+        rrt.add_node(Node(mid + np.array([0.0, 0.05, 0.0]), 0, rrt.nodes[0].modes, None, None, 1.0))
+        added = rrt.extend(0, sc.goal)
+        end = rrt.nodes[added[-1]].pose
+        if radius > 0:
+            assert se2.distance(end, mid + np.array([0.0, 0.05, 0.0])) < radius
+            assert se2.distance(end, sc.goal) > 1.0
+        else:
+            assert se2.distance(end, sc.goal) < sc.goal_radius

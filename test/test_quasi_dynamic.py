@@ -86,10 +86,19 @@ def test_quasi_dynamic_step_respects_cones_and_mode_velocities():
     assert np.allclose(st.G @ lam + st.F_e, M @ v / H, atol=1e-6)
 
 
-@pytest.mark.parametrize("seed", [1])
-def test_quasi_dynamic_plan_is_valid_version_2(seed):
-    r = planned("square_with_single_drone", "5", "quasidynamic", seed)
-    assert r.success, r.reason
+def _dynamic_plan():
+    """The first of the seeds 0-7 whose quasidynamic plan of square_with_single_drone 5 takes a
+    quasi-dynamic step (the planner takes one only where no static forces hold the square)."""
+    for seed in range(8):
+        r = planned("square_with_single_drone", "5", "quasidynamic", seed)
+        assert r.success, r.reason
+        if any("quasi_dynamic" in w for w in r.document["waypoints"]):
+            return r
+    pytest.fail("no quasi-dynamic step in 8 seeds of square_with_single_drone 5")
+
+
+def test_quasi_dynamic_plan_is_valid_version_2():
+    r = _dynamic_plan()
     doc = r.document
     dyn = [w for w in doc["waypoints"] if "quasi_dynamic" in w]
     assert dyn and doc["version"] == 2 and check_plan(doc) == []
@@ -118,7 +127,7 @@ def test_default_plans_stay_static_version_1():
 
 def test_replay_labels_the_quasi_dynamic_waypoints():
     from uav_manip_planner.recorder import state_markers
-    doc = planned("square_with_single_drone", "5", "quasidynamic", 1).document
+    doc = _dynamic_plan().document
     for k, w in enumerate(doc["waypoints"]):
         label = next(m["text"] for m in state_markers(doc, k, "world", 0)["markers"] if m["ns"] == "object/label")
         assert label.startswith(f"waypoint {k + 1}/") and (("quasi-dynamic" in label) == ("quasi_dynamic" in w))

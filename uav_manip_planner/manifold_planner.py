@@ -43,7 +43,10 @@
   (M v_o / h = G lambda + F_e, ``quasi_dynamic_step``); that step lasts at
   most ``qd_time_step`` and its end pose needs no static equilibrium.
 - Goal connection. After each extension towards a sample, the new node
-  closest to the goal is extended towards the goal.
+  closest to the goal is extended towards the goal. Such an extension stops
+  where it comes, in the air, within ``goal_cover_radius`` of a node the tree
+  already had: that node's goal extensions have been tried, and in free space
+  the same carry would only be flown again.
 - Dead ends. A node whose expansions failed ``dead_after`` times in a row is
   no longer chosen as nearest.
 """
@@ -339,7 +342,9 @@ class ManifoldRRT(RRT):
         parent = i_from
         prev_att, prev_drones = self._edge_state(self.nodes[i_from], len(st.att))
         travelled = 0.0
-        reach = self.opt.goal_extension if np.array_equal(target, self.goal) else self.opt.max_extension
+        to_goal = np.array_equal(target, self.goal)
+        reach = self.opt.goal_extension if to_goal else self.opt.max_extension
+        size0 = len(self.nodes)
         while travelled < reach:
             if deadline is not None and deadline():
                 break
@@ -395,11 +400,21 @@ class ManifoldRRT(RRT):
                 break  # reached the target
             if se2.distance(q_new, self.goal, self.opt.w_r) < self.goal_radius and self.can_hold(idx):
                 break  # a goal: the run loop takes it
+            if to_goal and self.opt.goal_cover_radius > 0 and not new_state.env and \
+                    self._covered(q_new, size0, i_from):
+                break  # in the air where the tree already is: its own goal extensions were tried
             env_modes = _carry_modes(st, env_modes, new_state)
             if env_modes is None:
                 break  # the contact set changed
             st = new_state
         return added
+
+    def _covered(self, q, size: int, skip: int) -> bool:
+        """Whether one of the first ``size`` nodes, other than ``skip``, is within goal_cover_radius
+        of q."""
+        d = se2.distances(self.poses[:size], q, self.opt.w_r)
+        d[skip] = np.inf
+        return bool(np.min(d) < self.opt.goal_cover_radius)
 
     def quasi_dynamic_step(self, st: PoseState, env_modes: Tuple[str, ...], target, kind: str,
                            previous_att: Optional[Modes], previous_drones: Optional[np.ndarray]):
