@@ -43,7 +43,9 @@ PKG = "uav_manip_planner"
 COLCON = FsPath(sys.prefix) / "bin" / "colcon"
 PARAMS = REPO / "config" / "planner.yaml"
 SCENARIO, VARIANT, SEED = "square_with_single_drone", "4", 0   # plans in ~0.1 s
-LONG_VARIANT = "5"  # its start/goal as a request: no plan, searches until the time limit
+# A request no plan meets: the goal is the square turned in the air, which one cable cannot hold
+# (report 5.5.4), so the search runs until its time limit (60 s in config/planner.yaml).
+LONG_START, LONG_GOAL = (0.5, 2.0, 0.0), (4.5, 2.5, 0.5)
 NODE = "/uav_manip_planner"
 PUB = "/scenario_publisher"
 TIME_LIMIT = 60.0   # config/planner.yaml
@@ -512,7 +514,6 @@ def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path)
     name = "/busy_planner"
     try:
         client.wait_service(GetPlan, f"{name}/plan")
-        long_sc = api.load_scenario(SCENARIO, LONG_VARIANT)
         statuses = []
         sub = client.node.create_subscription(DiagnosticStatus, f"{name}/status", statuses.append,
                                               common.latched_qos(100))
@@ -521,7 +522,7 @@ def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path)
             return GetPlan.Request(start=cv.pose_stamped_to_msg(start, "world"),
                                    goal=cv.pose_stamped_to_msg(goal, "world"))
 
-        long_future = client.call_async(GetPlan, f"{name}/plan", req(long_sc.start, long_sc.goal))
+        long_future = client.call_async(GetPlan, f"{name}/plan", req(LONG_START, LONG_GOAL))
         assert client.spin_until(lambda: any(_status_values(s).get("state") == "planning" for s in statuses), 10.0)
         # parameters while planning
         t0 = time.monotonic()
@@ -529,7 +530,7 @@ def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path)
         assert time.monotonic() - t0 < 1.0 and got["scenario"] == SCENARIO
         # a bad request while planning: rejected at once
         t0 = time.monotonic()
-        bad = client.call(GetPlan, f"{name}/plan", req([float("nan"), 1.0, 0.0], long_sc.goal), timeout=5.0)
+        bad = client.call(GetPlan, f"{name}/plan", req([float("nan"), 1.0, 0.0], LONG_GOAL), timeout=5.0)
         assert len(bad.plan.poses) == 0 and time.monotonic() - t0 < 1.0
         # queue of 0: a different request is refused at once, with a status
         (res,) = client.set_params({"max_queued_requests": 0}, node=name)
@@ -543,7 +544,7 @@ def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path)
         # queue of 4: queued (not answered while the long plan runs); a duplicate of the long one joins it
         client.set_params({"max_queued_requests": 4}, node=name)
         queued = client.call_async(GetPlan, f"{name}/plan", req(sc.start, sc.goal))
-        dup = client.call_async(GetPlan, f"{name}/drone_0/plan", req(long_sc.start, long_sc.goal))
+        dup = client.call_async(GetPlan, f"{name}/drone_0/plan", req(LONG_START, LONG_GOAL))
         assert client.spin_until(lambda: any(_status_values(s).get("state") == "queued" for s in statuses), 3.0)
         client.spin_until(lambda: False, 0.5)  # well into the search
         assert not queued.done() and not dup.done() and not long_future.done()
@@ -564,9 +565,8 @@ def test_sigterm_mid_plan(ros_env, client, tmp_path):
     node = NodeProcess(ros_env, "planner_node", _planner_args("-r", "__node:=term_planner"), tmp_path, "term")
     try:
         client.wait_service(GetPlan, "/term_planner/plan")
-        long_sc = api.load_scenario(SCENARIO, LONG_VARIANT)
         future = client.call_async(GetPlan, "/term_planner/plan", GetPlan.Request(
-            start=cv.pose_stamped_to_msg(long_sc.start, "world"), goal=cv.pose_stamped_to_msg(long_sc.goal, "")))
+            start=cv.pose_stamped_to_msg(LONG_START, "world"), goal=cv.pose_stamped_to_msg(LONG_GOAL, "")))
         client.spin_until(lambda: False, 1.0)
         assert not future.done() and node.alive()
         code, dt = node.signal(signal.SIGTERM)
