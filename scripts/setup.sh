@@ -6,10 +6,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 PY="${PYTHON:-python3}"
-if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1 || \
-   ! "$PY" -c "import venv, ensurepip" >/dev/null 2>&1; then
-  PYTHON="$PY" scripts/system-packages.sh
-fi
+PYTHON="$PY" scripts/system-packages.sh  # Debian packages, only those missing
 if [ ! -x .venv/bin/python ]; then
   echo "setup: creating .venv" >&2
   "$PY" -m venv .venv

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the project needs when they are missing: Node.js and
 # npm (the Foxglove parser checks of the tests) and the venv module of Python 3.
-# scripts/setup.sh calls it only when one of them is missing; it needs root or sudo.
+# scripts/setup.sh calls it; it does nothing when all are there, else it needs root or sudo.
 set -euo pipefail
 need=()
 command -v node >/dev/null 2>&1 || need+=(nodejs)

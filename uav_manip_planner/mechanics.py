@@ -204,6 +204,10 @@ class Mechanics:
         self.att = attachment_contacts(scenario)
         self._env_planes = [HalfPlanes(s.vertices) for s in scenario.environment]
         self._obj_planes = [HalfPlanes(p) for p in scenario.obj.polygons]
+        obj = scenario.obj
+        cx, cy = obj.com
+        self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
+            + np.diag([0.0, 0.0, obj.inertia])
 
     def state(self, q) -> PoseState:
         """Contacts, grasp map and external wrench at pose q."""
@@ -254,12 +258,9 @@ class Mechanics:
 
     def mass_matrix(self) -> np.ndarray:
         """The object's inertia for a body twist (v_x, v_y, omega) at the body origin: kinetic energy
-        1/2 v^T M v, with the centre of mass c and the inertia about it of the homogeneous polygons."""
-        obj = self.scenario.obj
-        cx, cy = obj.com
-        m = obj.mass
-        return m * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) + \
-            np.diag([0.0, 0.0, obj.inertia])
+        1/2 v^T M v, with the centre of mass c and the inertia about it of the homogeneous polygons
+        (computed once per scenario)."""
+        return self._mass_matrix.copy()
 
     def solve_quasi_dynamic(self, state: PoseState, modes: Modes, v_d, h: float,
                             eps: float = 1e-4) -> Optional[Tuple[np.ndarray, np.ndarray]]:
@@ -275,7 +276,7 @@ class Mechanics:
         A_v, b_v, C_v, l_v = velocity_constraints(state, modes[:len(state.env)])
         n = A_f.shape[1]
         z = lambda rows, cols: np.zeros((rows, cols))
-        dyn = np.hstack([-self.mass_matrix() / h, state.G])  # G lambda - M v / h = -F_e
+        dyn = np.hstack([-self._mass_matrix / h, state.G])  # G lambda - M v / h = -F_e
         A = np.vstack([dyn, np.hstack([z(A_f.shape[0] - 3, 3), A_f[3:]]), np.hstack([A_v, z(A_v.shape[0], n)])])
         b = np.concatenate([b_f, b_v])
         C = np.vstack([np.hstack([z(C_f.shape[0], 3), C_f]), np.hstack([C_v, z(C_v.shape[0], n)])])

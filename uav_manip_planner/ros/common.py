@@ -22,8 +22,6 @@ def latched_qos(depth: int = 1) -> QoSProfile:
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-PLANNER_OPTIONS = ("report", "default", "quasidynamic")
-
 _FRAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_/]*$")
 _TOKEN_BAD = re.compile(r"[^A-Za-z0-9_]")
 

@@ -85,7 +85,7 @@ def _descriptors() -> Dict[str, Any]:
             "scenario: a name in the installed scenarios/ (e.g. square_on_surface) or a path to a YAML",
             "an existing scenario; set together with 'variant' when the variant differs"),
         "variant": c.variant_descriptor(),
-        "planner": c.string_descriptor("planner options by name", "one of: " + ", ".join(c.PLANNER_OPTIONS)),
+        "planner": c.string_descriptor("planner options by name", "one of: " + ", ".join(c.api().PLANNERS)),
         "seed": c.integer_descriptor("random seed of the planner (same seed, same plan)", 0, 2**31 - 1),
         "time_limit": c.double_descriptor("planning time limit of one request, s", 0.0, 86400.0, "> 0"),
         "goal_radius": c.double_descriptor(
