@@ -214,3 +214,46 @@ def test_qpsolvers_backend_agrees_with_proxsuite(surface):
             assert np.allclose(la, lb, atol=1e-5)
     with pytest.raises(ValueError, match="not installed"):
         QPSolver("qpsolvers:nope")
+
+
+def test_reduced_constraints_serve_any_objective():
+    """QPSolver.reduce once, solve_reduced per objective: the same optimum as a full solve, and
+    an inconsistent equality system is infeasible without a solver call."""
+    solver = QPSolver()
+    A = np.array([[1.0, 1.0, 0.0], [2.0, 2.0, 0.0]])  # redundant rows
+    b = np.array([1.0, 2.0])
+    C = np.array([[0.0, 0.0, 1.0]])
+    l = np.array([0.5])
+    red = solver.reduce(A, b, C, l)
+    for _ in range(10):
+        g = rng.normal(size=3)
+        x = solver.solve_reduced(red, np.eye(3), g)
+        assert np.allclose(x, solver.solve(np.eye(3), g, A, b, C, l), atol=1e-9)
+        assert abs(x[0] + x[1] - 1.0) < 1e-9 and x[2] >= 0.5 - 1e-9
+        # the optimum: projection of -g onto x0 + x1 = 1, x2 >= 0.5
+        t = 0.5 * (1.0 - (-g[0] - g[1]))
+        assert np.allclose(x, [-g[0] + t, -g[1] + t, max(0.5, -g[2])], atol=1e-7)
+    assert solver.reduce(A, np.array([1.0, 3.0]), C, l) is None
+
+
+def test_memoised_results_equal_fresh_ones(surface):
+    """Mechanics memoises states, forces and velocity constraints by pose: a second query returns
+    what a fresh Mechanics computes, and a caller changing a returned force changes no memo."""
+    sc, m = surface
+    q = [1.0, 0.5, 0.0]
+    st = m.state(q)
+    assert m.state(np.array(q)) is st and m.state([1.0, 0.5, 1e-12]) is not st
+    modes = ("fixed", "fixed", "strained", "strained")
+    lam = m.solve_forces(st, modes)
+    lam[:] = 0.0
+    fresh = mc.Mechanics(sc)
+    fst = fresh.state(q)
+    assert np.allclose(m.solve_forces(st, modes), fresh.solve_forces(fst, modes), atol=1e-12)
+    for v_d in ([0.3, 0.0, 0.0], [0.2, 0.1, -0.5]):
+        for env in (("separate", "fixed"), ("right-slide", "right-slide")):
+            direct = QPSolver().solve(np.eye(3), -np.asarray(v_d), *mc.velocity_constraints(st, env))
+            assert np.allclose(m.solve_velocity(st, env, v_d), direct, atol=1e-12)
+    memo = mc.Memo(3)
+    for k in range(5):
+        memo.put(k, k)
+    assert [k in memo for k in range(5)] == [False, False, True, True, True]

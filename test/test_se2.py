@@ -52,6 +52,17 @@ def test_body_velocity_integrates_back():
     assert abs(se2.wrap(se2.integrate(q0, v, 1.0)[2] - q0[2]) - se2.wrap(q1[2] - q0[2]) / 2) < 1e-12
 
 
+@pytest.mark.parametrize("xi", TWISTS)
+def test_integrate_is_the_matrix_product_3_7(xi):
+    for _ in range(3):
+        q = np.array([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-math.pi, math.pi)])
+        dt = rng.uniform(0.1, 2.0)
+        expected = se2.matrix_to_pose(se2.pose_to_matrix(q) @ expm_series(se2.wedge(xi * dt)))
+        got = se2.integrate(q, xi, dt)
+        assert np.allclose(got[:2], expected[:2], atol=1e-9) and abs(se2.wrap(got[2] - expected[2])) < 1e-12
+        assert -math.pi <= got[2] < math.pi
+
+
 def test_adjoint_conjugates_twists():
     for _ in range(10):
         g = se2.pose_to_matrix(rng.normal(size=3))

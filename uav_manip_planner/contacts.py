@@ -25,6 +25,7 @@ from .scenario import HalfPlanes, Scenario
 
 CONTACT_MARGIN = 0.005
 MERGE_DISTANCE = 1e-3
+MEMO = 64
 
 
 @dataclass
@@ -63,10 +64,24 @@ class ContactDetector:
                        for poly in scenario.obj.polygons]
         self.space.add(self.body, *self.shapes)
         self._halfplanes = [HalfPlanes(shape.vertices) for shape in scenario.environment]
+        self._memo: dict = {}
 
     def detect(self, q) -> ContactSet:
-        """Environment contacts (body frame) and maximum overlap depth at pose q."""
+        """Environment contacts (body frame) and maximum overlap depth at pose q. The last
+        ``MEMO`` results are kept by pose (a motion's last probe is the next node's state); a
+        result is read-only."""
         x, y, th = float(q[0]), float(q[1]), float(q[2])
+        key = (x, y, th)
+        hit = self._memo.get(key)
+        if hit is not None:
+            return hit
+        out = self._detect(x, y, th)
+        if len(self._memo) >= MEMO:
+            del self._memo[next(iter(self._memo))]
+        self._memo[key] = out
+        return out
+
+    def _detect(self, x: float, y: float, th: float) -> ContactSet:
         self.body.position = (x, y)
         self.body.angle = th
         self.space.reindex_shapes_for_body(self.body)
@@ -111,6 +126,8 @@ def _merge(contacts: List[Contact]) -> List[Contact]:
     The merged contact keeps the lower friction (the conservative choice) and
     the larger depth. Order is deterministic: by point, then normal.
     """
+    if len(contacts) < 2:
+        return contacts
     out: List[Contact] = []
     for c in sorted(contacts, key=lambda k: (round(k.point[0], 6), round(k.point[1], 6), k.shape)):
         for o in out:

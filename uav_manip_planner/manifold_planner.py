@@ -446,8 +446,8 @@ class ManifoldRRT(RRT):
         (the earliest time a new environment contact touches, by bisection, or None; whether the
         motion up to then stays within max_penetration)."""
         def probe(t: float):
-            cs = self.mech.detector.detect(se2.integrate(st.q, v, t))
             q = se2.integrate(st.q, v, t)
+            cs = self.mech.detector.detect(q)
             new = any(c.depth >= -_TOUCH and not any(_same_contact(o, st.q, c, q) for o in st.env)
                       for c in cs.contacts)
             return new, cs.max_depth

@@ -42,6 +42,27 @@ SLACK_FRACTION = 0.9
 DRONE_RADIUS = 0.1
 
 Modes = Tuple[str, ...]
+MEMO_SIZE = 8192
+_EYE3 = np.eye(3)
+
+
+class Memo:
+    """A dict of at most ``size`` entries; the oldest goes first when it is full."""
+
+    def __init__(self, size: int = MEMO_SIZE):
+        self.size = size
+        self._d: dict = {}
+
+    def __contains__(self, key) -> bool:
+        return key in self._d
+
+    def get(self, key):
+        return self._d.get(key)
+
+    def put(self, key, value) -> None:
+        if len(self._d) >= self.size:
+            del self._d[next(iter(self._d))]
+        self._d[key] = value
 
 
 # --------------------------------------------------------------------------- grasp map
@@ -114,6 +135,7 @@ class PoseState:
     G: np.ndarray
     F_e: np.ndarray
     max_depth: float
+    key: bytes = b""  # the pose's bytes: results at this state are memoised under it
 
     @property
     def contacts(self) -> List[Contact]:
@@ -206,16 +228,24 @@ class Mechanics:
         self._obj_planes = [HalfPlanes(p) for p in scenario.obj.polygons]
         obj = scenario.obj
         cx, cy = obj.com
+        self._states = Memo()
+        self._forces = Memo()
+        self._velocity = Memo()
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
 
     def state(self, q) -> PoseState:
-        """Contacts, grasp map and external wrench at pose q."""
-        q = np.asarray(q, float)
-        cs = self.detector.detect(q)
-        contacts = cs.contacts + self.att
-        return PoseState(q, cs.contacts, self.att, grasp_map(contacts), external_wrench(q, self.scenario),
-                         cs.max_depth)
+        """Contacts, grasp map and external wrench at pose q (memoised by pose: a state is read-only)."""
+        q = np.array(q, float)
+        key = q.tobytes()
+        st = self._states.get(key)
+        if st is None:
+            cs = self.detector.detect(q)
+            contacts = cs.contacts + self.att
+            st = PoseState(q, cs.contacts, self.att, grasp_map(contacts), external_wrench(q, self.scenario),
+                           cs.max_depth, key)
+            self._states.put(key, st)
+        return st
 
     def modes(self, state: PoseState, env_modes=None, require_contact=None) -> List[Modes]:
         sc = self.scenario
@@ -223,10 +253,15 @@ class Mechanics:
                                sc.require_contact if require_contact is None else require_contact)
 
     def solve_forces(self, state: PoseState, modes: Modes) -> Optional[np.ndarray]:
-        """(3.21): the contact forces of least norm that hold the object in the given modes."""
-        A, b, C, l = force_constraints(state, modes)
-        n = A.shape[1]
-        return self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l)
+        """(3.21): the contact forces of least norm that hold the object in the given modes
+        (memoised per state and modes)."""
+        key = (state.key, modes)
+        if key not in self._forces:
+            A, b, C, l = force_constraints(state, modes)
+            n = A.shape[1]
+            self._forces.put(key, self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l))
+        lam = self._forces.get(key)
+        return None if lam is None else lam.copy()
 
     def solve_forces_towards(self, state: PoseState, modes: Modes, directions: np.ndarray,
                              eps: float = 1e-6) -> Optional[np.ndarray]:
@@ -252,9 +287,13 @@ class Mechanics:
         return None if x is None else x[:n]
 
     def solve_velocity(self, state: PoseState, modes: Modes, v_d) -> Optional[np.ndarray]:
-        """(3.25): the body twist closest to v_d that the environment modes allow."""
-        A, b, C, l = velocity_constraints(state, modes)
-        return self.solver.solve(np.eye(3), -np.asarray(v_d, float), A, b, C, l)
+        """(3.25): the body twist closest to v_d that the environment modes allow. The reduced
+        constraints are memoised per state and modes: only the objective changes with v_d."""
+        key = (state.key, modes)
+        if key not in self._velocity:
+            self._velocity.put(key, self.solver.reduce(*velocity_constraints(state, modes)))
+        red = self._velocity.get(key)
+        return None if red is None else self.solver.solve_reduced(red, _EYE3, -np.asarray(v_d, float))
 
     def mass_matrix(self) -> np.ndarray:
         """The object's inertia for a body twist (v_x, v_y, omega) at the body origin: kinetic energy

@@ -17,6 +17,7 @@ against :data:`FEASIBILITY_TOL`; an unsolved problem returns None.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Dict, Optional, Tuple
 
@@ -32,6 +33,20 @@ class QPStats:
     """Counts and time of QP solves (the benchmark reports microseconds per QP)."""
     solves: int = 0
     seconds: float = 0.0
+
+
+@dataclass
+class Reduced:
+    """Constraints A x = b, C x >= l with the equalities eliminated: x = x0 + N z (N None: no
+    equalities, x = z), C x >= l as Cz z >= lz."""
+    x0: np.ndarray
+    N: Optional[np.ndarray]
+    A: Optional[np.ndarray]
+    b: Optional[np.ndarray]
+    C: Optional[np.ndarray]
+    l: Optional[np.ndarray]
+    Cz: Optional[np.ndarray]
+    lz: Optional[np.ndarray]
 
 
 @dataclass
@@ -54,42 +69,64 @@ class QPSolver:
     def solve(self, H, g, A=None, b=None, C=None, l=None) -> Optional[np.ndarray]:
         """Solve the QP; None when the solver fails or the result violates a constraint.
 
-        The equalities are eliminated first: x = x0 + N z with x0 the least-squares
-        solution of A x = b and N a basis of A's null space (SVD). Redundant or
-        contradictory equality rows, which the mode constraints produce (collinear
-        contacts, zeroed forces), then cost nothing; an inconsistent system is
-        infeasible at once, and the solver sees only inequalities in z.
-        """
-        import time
+        The equalities are eliminated first (:meth:`reduce`), then the inequality QP
+        in the reduced variables is solved (:meth:`solve_reduced`)."""
         t0 = time.perf_counter()
         try:
-            x = self._solve_reduced(H, g, A, b, C, l)
+            red = self.reduce(A, b, C, l)
+            return None if red is None else self._finish(red, H, g)
         finally:
             self.stats.solves += 1
             self.stats.seconds += time.perf_counter() - t0
+
+    def reduce(self, A, b, C=None, l=None) -> Optional["Reduced"]:
+        """Eliminate A x = b: x = x0 + N z with x0 the least-squares solution and N a basis of A's
+        null space (SVD). Redundant or contradictory equality rows, which the mode constraints
+        produce (collinear contacts, zeroed forces), then cost nothing; an inconsistent system
+        gives None (infeasible at once). The result serves any objective (H, g) on the same
+        constraints (:meth:`solve_reduced`)."""
+        if A is None or A.shape[0] == 0:
+            x0, N = None, None
+        else:
+            u, sv, vt = np.linalg.svd(A)
+            rank = int(np.count_nonzero(sv > 1e-10 * max(1.0, sv[0]))) if len(sv) else 0
+            x0 = vt[:rank].T @ ((u[:, :rank].T @ b) / sv[:rank])
+            if np.max(np.abs(A @ x0 - b)) > FEASIBILITY_TOL:
+                return None
+            N = vt[rank:].T
+        if C is None or C.shape[0] == 0:
+            return Reduced(x0, N, A, b, None, None, None, None)
+        if N is None:
+            return Reduced(x0, N, A, b, C, l, C, l)
+        return Reduced(x0, N, A, b, C, l, C @ N, l - C @ x0)
+
+    def solve_reduced(self, red: "Reduced", H, g) -> Optional[np.ndarray]:
+        """Solve min 1/2 x^T H x + g^T x on constraints already reduced by :meth:`reduce`."""
+        t0 = time.perf_counter()
+        try:
+            return self._finish(red, H, g)
+        finally:
+            self.stats.solves += 1
+            self.stats.seconds += time.perf_counter() - t0
+
+    def _finish(self, red: "Reduced", H, g) -> Optional[np.ndarray]:
+        """The inequality QP in z, then the checks of every result: finite, and the original
+        equalities and inequalities within FEASIBILITY_TOL."""
+        N, x0 = red.N, red.x0
+        if N is None:
+            x = self._solve(H, g, None, None, red.Cz, red.lz)
+        elif N.shape[1] == 0:
+            x = x0
+        else:
+            z = self._solve(N.T @ H @ N, N.T @ (H @ x0 + g), None, None, red.Cz, red.lz)
+            x = None if z is None else x0 + N @ z
         if x is None or not np.all(np.isfinite(x)):
             return None
-        if A is not None and len(b) and np.max(np.abs(A @ x - b)) > FEASIBILITY_TOL:
+        if red.A is not None and len(red.b) and np.max(np.abs(red.A @ x - red.b)) > FEASIBILITY_TOL:
             return None
-        if C is not None and len(l) and np.min(C @ x - l) < -FEASIBILITY_TOL:
+        if red.C is not None and np.min(red.C @ x - red.l) < -FEASIBILITY_TOL:
             return None
         return x
-
-    def _solve_reduced(self, H, g, A, b, C, l):
-        if A is None or A.shape[0] == 0:
-            return self._solve(H, g, None, None, C, l)
-        u, sv, vt = np.linalg.svd(A)
-        rank = int(np.count_nonzero(sv > 1e-10 * max(1.0, sv[0])))
-        x0 = vt[:rank].T @ ((u[:, :rank].T @ b) / sv[:rank])
-        if np.max(np.abs(A @ x0 - b)) > FEASIBILITY_TOL:
-            return None
-        N = vt[rank:].T
-        if N.shape[1] == 0:
-            return x0
-        Cz = None if C is None or C.shape[0] == 0 else C @ N
-        lz = None if Cz is None else l - C @ x0
-        z = self._solve(N.T @ H @ N, N.T @ (H @ x0 + g), None, None, Cz, lz)
-        return None if z is None else x0 + N @ z
 
     def _solve(self, H, g, A, b, C, l):
         n = H.shape[0]

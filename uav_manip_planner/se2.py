@@ -86,8 +86,19 @@ def body_velocity(q0, q1, dt: float = 1.0) -> np.ndarray:
 
 
 def integrate(q, v_b, dt: float) -> np.ndarray:
-    """(3.7)/(3.26): pose after moving with body twist v_b for dt."""
-    return matrix_to_pose(pose_to_matrix(q) @ exp(np.asarray(v_b, float) * float(dt)))
+    """(3.7)/(3.26): pose after moving with body twist v_b for dt, g_WB(q) exp(v_b dt), written out
+    (the hot path of every extension; the product of the matrices is tested against it)."""
+    dt = float(dt)
+    vx, vy, w = float(v_b[0]) * dt, float(v_b[1]) * dt, float(v_b[2]) * dt
+    cw, sw = math.cos(w), math.sin(w)
+    if abs(w) < _SMALL:
+        tx, ty = vx - 0.5 * w * vy, vy + 0.5 * w * vx
+    else:
+        tx = (vx * sw - vy * (1.0 - cw)) / w
+        ty = (vx * (1.0 - cw) + vy * sw) / w
+    th = float(q[2])
+    c, s = math.cos(th), math.sin(th)
+    return np.array([float(q[0]) + c * tx - s * ty, float(q[1]) + s * tx + c * ty, wrap(th + w)])
 
 
 def angle_difference(a: float, b: float) -> float:
