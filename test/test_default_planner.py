@@ -131,3 +131,41 @@ def test_goal_extension_stops_in_the_air_where_the_tree_already_is():
             assert se2.distance(end, sc.goal) > 1.0
         else:
             assert se2.distance(end, sc.goal) < sc.goal_radius
+
+
+@pytest.mark.parametrize("scenario", ["square_over_bump", "square_over_hill", "slide_square_on_rugged_surface"])
+def test_rest_height_puts_the_object_down_on_the_environment(scenario):
+    """ContactDetector.rest_height: at the returned height the object touches (depth 0, a
+    contact); 1 cm higher every point within the contact margin is a gap of more than 1 mm
+    (4.5 mm on the hill's 2:1 flank); 1 cm lower it overlaps by more than 4 mm; no height where
+    nothing is below."""
+    from uav_manip_planner.scenario import load_scenario
+    sc = load_scenario(scenario, "1")
+    det = Mechanics(sc).detector
+    rng = np.random.default_rng(5)
+    for _ in range(25):
+        x, th = rng.uniform(-1.0, 7.0), rng.uniform(-np.pi, np.pi)
+        y = det.rest_height(x, th)
+        assert det.detect([x, y, th]).max_depth == pytest.approx(0.0, abs=1e-9)
+        assert det.detect([x, y, th]).contacts
+        assert all(c.depth < -1e-3 for c in det.detect([x, y + 0.01, th]).contacts)
+        assert det.detect([x, y - 0.01, th]).max_depth > 0.004
+    assert det.rest_height(100.0, 0.0) is None
+
+
+def test_contact_samples_are_resting_poses():
+    """With contact_samples = 1 every sample but the goal rests on the environment; with 0 the
+    samples are the report's (uniform in the bounds)."""
+    from uav_manip_planner.planner import make_planner
+    from uav_manip_planner.scenario import load_scenario
+    sc = load_scenario("square_with_single_drone", "5")
+    for share in (1.0, 0.0):
+        rrt = make_planner(sc, api.planner_options("default", contact_samples=share), sc.start, sc.goal, 0.2, 3)
+        rrt.stats.sampled_nodes = 1
+        samples = [q for q in (rrt.sample() for _ in range(60)) if not np.array_equal(q, rrt.goal)]
+        depths = [rrt.mech.detector.detect(q).max_depth for q in samples]
+        touching = [bool(rrt.mech.detector.detect(q).contacts) for q in samples]
+        if share:
+            assert np.allclose(depths, 0.0, atol=1e-9) and all(touching)
+        else:
+            assert sum(touching) < len(samples) / 2

@@ -63,6 +63,31 @@ def test_abutting_zones_make_no_side_contact():
     assert {round(c.mu, 3) for c in det.detect([3.0, 0.5, 0.0]).contacts} == {0.8}
 
 
+def test_corner_on_a_seam_is_not_a_deep_overlap():
+    """An object corner a few 1e-16 m short of the corner where two zones meet: pymunk reports
+    the blue zone's whole width (4.5 m) as the depth there; the separating-axis depth of the two
+    convex polygons bounds it, so the resting square is not an overlap."""
+    sc = load_scenario("slide_square_on_rugged_surface", "1")
+    det = ContactDetector(sc)
+    x = np.nextafter(2.5, 0.0)
+    for q in ([x, 0.5, 0.0], [2.5, 0.5, 0.0], [np.nextafter(2.5, 3.0), 0.5, 0.0]):
+        cs = det.detect(q)
+        assert cs.max_depth == pytest.approx(0.0, abs=1e-9), q
+        assert {tuple(c.normal.round(9)) for c in cs.contacts} == {(0.0, 1.0)}
+    assert det.detect([x, 0.48, 0.0]).max_depth == pytest.approx(0.02, abs=1e-9)
+
+
+def test_sat_depth_of_convex_polygons():
+    from uav_manip_planner.contacts import sat_depth
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert sat_depth(square, square + [0.0, 0.9]) == pytest.approx(0.1)
+    assert sat_depth(square, square + [0.7, 0.95]) == pytest.approx(0.05)
+    assert sat_depth(square, square + [1.2, 0.0]) == pytest.approx(-0.2)
+    assert sat_depth(square, square[::-1] + [0.5, 0.0]) == pytest.approx(0.5)  # either orientation
+    turned = (square - 0.5) @ mc.rotation(math.pi / 4).T + [0.5, 1.0 + math.sqrt(0.5) - 0.1]
+    assert sat_depth(square, turned) == pytest.approx(0.1)  # a corner 0.1 into a face
+
+
 def residual(st, lam):
     return st.G @ lam + st.F_e
 

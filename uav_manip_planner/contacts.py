@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import List
+from typing import List, Optional
 
 import numpy as np
 import pymunk
@@ -65,6 +65,8 @@ class ContactDetector:
         self.space.add(self.body, *self.shapes)
         self._halfplanes = [HalfPlanes(shape.vertices) for shape in scenario.environment]
         self._memo: dict = {}
+        self._object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]
+        self._env_polys = [np.asarray(shape.vertices, float) for shape in scenario.environment]
 
     def detect(self, q) -> ContactSet:
         """Environment contacts (body frame) and maximum overlap depth at pose q. The last
@@ -90,15 +92,24 @@ class ContactDetector:
         max_depth = 0.0
         env = self.scenario.environment
         mu_obj = self.scenario.obj.friction
-        for shape in self.shapes:
+        for k, shape in enumerate(self.shapes):
             for info in self.space.shape_query(shape):
                 idx = self._env.get(info.shape)
                 if idx is None:
                     continue
                 cps = info.contact_point_set
                 n_ab = np.array([cps.normal.x, cps.normal.y])  # from object to environment (world)
+                sat = None
                 for pt in cps.points:
                     depth = -(pt.distance + self.margin)
+                    if depth > 1e-9:
+                        # pymunk can report a whole shape's width as the depth where an object corner
+                        # meets an environment corner exactly; the depth of two convex polygons is the
+                        # least overlap over their edge normals (separating axes), never more
+                        if sat is None:
+                            world = self._object_polys[k] @ np.array([[c, s], [-s, c]]) + (x, y)
+                            sat = sat_depth(world, self._env_polys[idx])
+                        depth = min(depth, sat)
                     max_depth = max(max_depth, depth)
                     pw = np.array([pt.point_a.x, pt.point_a.y]) - self.margin * n_ab
                     nw = -n_ab
@@ -110,6 +121,27 @@ class ContactDetector:
                     found.append(Contact("environment", pb, nb, mu_obj * env[idx].friction, depth, idx))
         return ContactSet(_merge(found), max_depth)
 
+    def rest_height(self, x: float, theta: float) -> Optional[float]:
+        """The height y at which the object at (x, y, theta), lowered from above, first touches the
+        environment: the top of the set of y where it overlaps a shape, over every shape below
+        it; None when no shape is under it.
+
+        For convex polygons P (object, turned by theta) and Q (a shape), P at (x, y) overlaps Q
+        exactly when (x, y) lies in the Minkowski sum Q + (-P); the highest such y on the line
+        X = x is the upper hull of the pairwise vertex differences there, the largest value of
+        the segments between two of them that span x."""
+        c, s = math.cos(theta), math.sin(theta)
+        rot = np.array([[c, -s], [s, c]])
+        best = None
+        for poly in self._object_polys:
+            p = poly @ rot.T
+            for q in self._env_polys:
+                pts = (q[:, None, :] - p[None, :, :]).reshape(-1, 2)
+                y = _upper_hull_at(pts, x)
+                if y is not None and (best is None or y > best):
+                    best = y
+        return best
+
     def _internal(self, point: np.ndarray, normal: np.ndarray) -> bool:
         """True for a contact on a face shared by two abutting environment shapes.
 
@@ -118,6 +150,34 @@ class ContactDetector:
         px = float(point[0]) + 3.0 * self.margin * float(normal[0])
         py = float(point[1]) + 3.0 * self.margin * float(normal[1])
         return any(h.contains(px, py, 1e-9) for h in self._halfplanes)
+
+
+def sat_depth(a: np.ndarray, b: np.ndarray) -> float:
+    """Penetration depth of two convex polygons (vertices (k, 2), either orientation): the least
+    overlap of their projections over the edge normals of both (separating axis theorem); negative
+    when an axis separates them."""
+    best = math.inf
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        pa, pb = a @ normals.T, b @ normals.T
+        overlap = np.minimum(pa.max(axis=0) - pb.min(axis=0), pb.max(axis=0) - pa.min(axis=0))
+        best = min(best, float(overlap.min()))
+    return best
+
+
+def _upper_hull_at(pts: np.ndarray, x: float) -> Optional[float]:
+    """The largest y of the convex hull of the points on the vertical line X = x (None off it)."""
+    px, py = pts[:, 0], pts[:, 1]
+    on = np.abs(px - x) < 1e-12
+    best = float(py[on].max()) if on.any() else None
+    left, right = px < x, px > x
+    if left.any() and right.any():
+        lx, ly, rx, ry = px[left][:, None], py[left][:, None], px[right][None, :], py[right][None, :]
+        y = float(np.max(ly + (x - lx) * (ry - ly) / (rx - lx)))
+        best = y if best is None else max(best, y)
+    return best
 
 
 def _merge(contacts: List[Contact]) -> List[Contact]:

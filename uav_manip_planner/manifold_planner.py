@@ -100,10 +100,19 @@ class ManifoldRRT(RRT):
         return length * (1.0 + self.opt.effort_weight * effort)
 
     def sample(self) -> np.ndarray:
-        """The first sample is the goal (a direct attempt first), then as the report's planner."""
+        """The first sample is the goal (a direct attempt first), then as the report's planner, but
+        a sample that is not the goal is lowered onto the environment with probability
+        ``contact_samples`` (contacts.ContactDetector.rest_height): a resting pose at the sampled
+        x and angle."""
         if self.opt.goal_first and self.stats.sampled_nodes == 0:
             return self.goal.copy()
-        return super().sample()
+        q = super().sample()
+        if self.opt.contact_samples > 0 and not np.array_equal(q, self.goal) and \
+                self.rng.random() < self.opt.contact_samples:
+            y = self.mech.detector.rest_height(q[0], q[2])
+            if y is not None and self.in_bounds((q[0], y)):
+                q[1] = y
+        return q
 
     def expand(self, q_rand, deadline) -> List[int]:
         """Extend towards the sample; then, from the new node closest to the goal, towards the goal,
