@@ -42,6 +42,11 @@
   the object at a step, the forces whose unbalanced wrench moves it
   (M v_o / h = G lambda + F_e, ``quasi_dynamic_step``); that step lasts at
   most ``qd_time_step`` and its end pose needs no static equilibrium.
+- Resting samples (better sampling). A random sample is lowered onto the
+  environment (``contact_samples``): the pose at the sampled x and angle
+  that rests on what is below it. Uniform samples are mostly in the air,
+  where one or two cables cannot hold a turned object; resting ones pull the
+  tree towards poses the world holds.
 - Goal connection. After each extension towards a sample, the new node
   closest to the goal is extended towards the goal. Such an extension stops
   where it comes, in the air, within ``goal_cover_radius`` of a node the tree
