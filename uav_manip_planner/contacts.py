@@ -65,6 +65,7 @@ class ContactDetector:
         self.space.add(self.body, *self.shapes)
         self._halfplanes = [HalfPlanes(shape.vertices) for shape in scenario.environment]
         self._memo: dict = {}
+        self._check_depth = min(margin, scenario.max_penetration)
         self._object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]
         self._env_polys = [np.asarray(shape.vertices, float) for shape in scenario.environment]
 
@@ -102,10 +103,11 @@ class ContactDetector:
                 sat = None
                 for pt in cps.points:
                     depth = -(pt.distance + self.margin)
-                    if depth > 1e-9:
+                    if depth > self._check_depth:
                         # pymunk can report a whole shape's width as the depth where an object corner
                         # meets an environment corner exactly; the depth of two convex polygons is the
-                        # least overlap over their edge normals (separating axes), never more
+                        # least overlap over their edge normals (separating axes), never more. Up to
+                        # the margin or the scenario's tolerance, pymunk's depth stands.
                         if sat is None:
                             world = self._object_polys[k] @ np.array([[c, s], [-s, c]]) + (x, y)
                             sat = sat_depth(world, self._env_polys[idx])

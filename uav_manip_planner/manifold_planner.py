@@ -592,7 +592,7 @@ def _same_contact(a, qa, b, qb) -> bool:
     environment on a face of the object)."""
     if a.shape != b.shape or a.normal @ b.normal < 0.99:
         return False
-    if np.linalg.norm(a.point - b.point) < _SAME_CONTACT:
+    if math.hypot(a.point[0] - b.point[0], a.point[1] - b.point[1]) < _SAME_CONTACT:
         return True
     wa = qa[:2] + mc.rotation(qa[2]) @ a.point
     wb = qb[:2] + mc.rotation(qb[2]) @ b.point

@@ -372,11 +372,12 @@ class Mechanics:
             f = forces[j]
             mode = modes[n_env + j]
             if mode == "strained":
-                positions[j] = p_w + d.cable_length * f / np.linalg.norm(f)
+                positions[j] = p_w + d.cable_length * f / math.hypot(f[0], f[1])
             else:
                 f = np.zeros(2)
                 forces[j] = f
-                keep = previous is not None and np.linalg.norm(previous[j] - p_w) <= d.cable_length - 1e-9
+                keep = previous is not None and \
+                    math.hypot(previous[j][0] - p_w[0], previous[j][1] - p_w[1]) <= d.cable_length - 1e-9
                 if keep and self._position_free(previous[j], q):
                     positions[j] = previous[j]
                 else:
@@ -397,7 +398,7 @@ class Mechanics:
         return not any(h.contains(bx, by, DRONE_RADIUS) for h in self._obj_planes)
 
     def _limit_violation(self, d, pos, thrust, q) -> Optional[str]:
-        t = float(np.linalg.norm(thrust))
+        t = math.hypot(thrust[0], thrust[1])
         if t > d.max_thrust:
             return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N"
         tilt = math.acos(max(-1.0, min(1.0, thrust[1] / t))) if t > 0 else 0.0
