@@ -169,3 +169,21 @@ def test_contact_samples_are_resting_poses():
             assert np.allclose(depths, 0.0, atol=1e-9) and all(touching)
         else:
             assert sum(touching) < len(samples) / 2
+
+
+def test_effort_pass_lowers_effort_and_keeps_the_path():
+    """The effort pass (lighten) changes forces and attachment modes only: the same poses and
+    environment modes, a valid plan, drone jumps within the bound, less effort; on the rugged
+    surface the second cable goes slack where the first can drag the square alone."""
+    docs = {flag: api.plan("slide_square_on_rugged_surface", "1-on-surface", seed=0,
+                           options=api.planner_options("default", lighten=flag)).document for flag in (False, True)}
+    plain, light = docs[False]["waypoints"], docs[True]["waypoints"]
+    assert [w["object_pose"] for w in plain] == [w["object_pose"] for w in light]
+    env = lambda w: [c["mode"] for c in w["contacts"] if c["type"] == "environment"]
+    assert [env(w) for w in plain] == [env(w) for w in light]
+    assert check_plan(docs[True]) == []
+    assert docs[True]["stats"]["max_drone_jump"] <= PLANNERS["default"].max_drone_jump + 1e-9
+    assert docs[True]["stats"]["effort"] < 0.95 * docs[False]["stats"]["effort"]
+    slack = [(w, c["drone"]) for w in light for c in w["contacts"] if c["type"] == "attachment" and c["mode"] == "loose"]
+    weight = [d["mass"] * docs[True]["gravity"] for d in docs[True]["drones"]]
+    assert slack and all(np.allclose(w["thrusts"][j], [0.0, weight[j]], atol=1e-6) for w, j in slack)

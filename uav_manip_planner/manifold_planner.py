@@ -21,7 +21,10 @@
   reached the search goes on for ``refine_iterations`` samples and the path
   is the cheapest to any goal node (Dijkstra). A shortcut pass then replaces
   a stretch of the path by a direct extension when that lands exactly on a
-  later waypoint, every new waypoint valid, and costs less.
+  later waypoint, every new waypoint valid, and costs less. An effort pass
+  (``lighten``) then gives each edge of the path the forces of least thrust
+  that fit (the environment carries what it can), keeping poses and
+  environment modes.
 - Smooth drone motion (6.4). The attachment modes of the previous edge are
   tried first (no strained/loose flicker where a steady choice exists), a
   loose drone keeps its position, and no drone moves more than
@@ -503,11 +506,79 @@ class ManifoldRRT(RRT):
 
     # ---------------------------------------------------------------- shortcuts (6.3)
     def improve_path(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
-        """Shortcut pass: from each waypoint i, try to land directly on a later waypoint j (the
-        farthest first, then halving the gap); keep the new stretch when it is cheaper."""
-        if not self.opt.shortcut or len(path) < 3:
-            return path
-        path = list(path)
+        """The shortcut pass, then the effort pass (6.3)."""
+        if self.opt.shortcut and len(path) >= 3:
+            path = self._shortcut(list(path), deadline)
+        if self.opt.lighten:
+            self._lighten(path)
+        return path
+
+    def _lighten(self, path: List[int]) -> None:
+        """Effort pass (6.3). The poses and environment modes of the path stay; the edge into each
+        waypoint keeps its forces or takes, for any attachment modes, the forces of least thrust
+        (mechanics.solve_forces_min_thrust) where its drones are valid and fly with less thrust.
+        The choice along the path is the one of least effort (thrust norms times the length of
+        each edge, the metric of path_metrics) plus ``switch_cost`` per attachment-mode change
+        between consecutive edges (no strained/loose flicker for a small gain, 6.4), in which
+        consecutive drone positions stay within max_drone_jump, the last waypoint's static hold
+        included: dynamic programming over the choices per edge. Quasi-dynamic edges and edges
+        the path runs backwards keep their forces."""
+        n = len(path)
+        if n < 2:
+            return
+        n_att = len(self.sc.drones)
+        options: List[list] = [[(None, None, None)]]  # per path index: (modes, lambda, drones)
+        length = [0.0]
+        for k in range(1, n):
+            node, before = self.nodes[path[k]], self.nodes[path[k - 1]]
+            options.append([(node.modes, node.forces, node.drones)])
+            length.append(se2.distance(before.pose, node.pose, self.opt.w_r))
+            if node.parent != path[k - 1] or node.motion is not None or node.modes is None:
+                continue
+            st = self.mech.state(before.pose)
+            prev = before.drones.positions if before.drones is not None else node.drones.positions
+            env = tuple(node.modes[:len(st.env)])
+            for att in itertools.product(ATT_MODES, repeat=n_att):
+                lam = self.mech.solve_forces_min_thrust(st, env + att)
+                if lam is None:
+                    continue
+                ds = self.mech.drones(st, env + att, lam, prev)
+                if ds.valid and _thrust(ds) < _thrust(node.drones) - 1e-9:
+                    options[k].append((env + att, lam, ds))
+        hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
+
+        def step_cost(a, b) -> float:
+            """Cost of choice b after choice a; inf when the drones jump too far."""
+            (ma, _, da), (mb, _, db) = a, b
+            if da is not None and self._jump(da.positions, db.positions) > self.opt.max_drone_jump:
+                return math.inf
+            switches = 0 if ma is None else sum(x != y for x, y in zip(ma[-n_att:], mb[-n_att:]))
+            return self.opt.switch_cost * switches
+
+        # best[k][c]: (least cost of the edges up to k with choice c at k, the choice at k - 1)
+        best = [[(0.0, None)]]
+        for k in range(1, n):
+            row = []
+            for b in options[k]:
+                own = length[k] * _thrust(b[2])
+                row.append(min(((best[k - 1][p][0] + step_cost(a, b) + own, p)
+                                for p, a in enumerate(options[k - 1])), default=(math.inf, None)))
+            best.append(row)
+        for c, (_, _, ds) in enumerate(options[-1]):
+            hold = self.mech.static_hold(hold_at_goal, ds.positions)
+            if hold is None or self._jump(ds.positions, hold[2].positions) > self.opt.max_drone_jump:
+                best[-1][c] = (math.inf, None)
+        c = min(range(len(options[-1])), key=lambda i: best[-1][i][0])
+        if best[-1][c][0] == math.inf:
+            return  # no choice fits: the path keeps its forces
+        for k in range(n - 1, 0, -1):
+            node = self.nodes[path[k]]
+            node.modes, node.forces, node.drones = options[k][c]
+            c = best[k][c][1]
+
+    def _shortcut(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
+        """From each waypoint i, try to land directly on a later waypoint j (the farthest first,
+        then halving the gap); keep the new stretch when it is cheaper."""
         i = 0
         budget = self.opt.shortcut_tries * len(path)
         while i < len(path) - 2 and budget > 0 and not deadline():
@@ -579,6 +650,11 @@ class ManifoldRRT(RRT):
             u = stack.pop()
             self.nodes[u].cost += delta
             stack.extend(children.get(u, []))
+
+
+def _thrust(ds) -> float:
+    """Sum of the drones' thrust norms at one waypoint."""
+    return float(np.sum(np.linalg.norm(ds.thrusts, axis=1)))
 
 
 def _distinct_points(st: PoseState, modes: Sequence[str], which: str) -> bool:

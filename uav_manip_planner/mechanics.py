@@ -286,6 +286,23 @@ class Mechanics:
         x = self.solver.solve(H, np.zeros(n + m), A2, b, C2, l2)
         return None if x is None else x[:n]
 
+    def solve_forces_min_thrust(self, state: PoseState, modes: Modes, eps: float = 1e-4) -> Optional[np.ndarray]:
+        """(3.21) with the drones' effort as the objective: the contact forces of the given modes
+        (constraints (3.20)) that minimise sum_j |T_j|^2 + eps |lambda|^2, T_j = f_j + m_j g e_y the
+        thrust (3.15) of drone j and f_j its cable's force in the world frame. The environment
+        then carries what it can; a loose cable's force is zero by its mode."""
+        A, b, C, l = force_constraints(state, modes)
+        n, n_env = A.shape[1], len(state.env)
+        r = rotation(state.q[2])
+        H = 2.0 * eps * np.eye(n)
+        g = np.zeros(n)
+        for j, (c, d) in enumerate(zip(state.att, self.scenario.drones)):
+            S = np.zeros((2, n))
+            S[:, 2 * (n_env + j):2 * (n_env + j) + 2] = r @ contact_rotation(c.normal)
+            H += 2.0 * S.T @ S
+            g += 2.0 * S.T @ np.array([0.0, d.mass * self.scenario.gravity])
+        return self.solver.solve(H, g, A, b, C, l)
+
     def solve_velocity(self, state: PoseState, modes: Modes, v_d) -> Optional[np.ndarray]:
         """(3.25): the body twist closest to v_d that the environment modes allow. The reduced
         constraints are memoised per state and modes: only the objective changes with v_d."""
