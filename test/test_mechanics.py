@@ -278,6 +278,11 @@ def test_memoised_results_equal_fresh_ones(surface):
         for env in (("separate", "fixed"), ("right-slide", "right-slide")):
             direct = QPSolver().solve(np.eye(3), -np.asarray(v_d), *mc.velocity_constraints(st, env))
             assert np.allclose(m.solve_velocity(st, env, v_d), direct, atol=1e-12)
+    # a state made by hand (no key) is solved as it is, not answered from the memo
+    import dataclasses
+    heavy = dataclasses.replace(st, F_e=2.0 * st.F_e, key=b"")
+    assert np.allclose(m.solve_forces(heavy, modes), 2.0 * fresh.solve_forces(fst, modes), atol=1e-9)
+    assert np.allclose(residual(heavy, m.solve_forces(heavy, modes)), 0.0, atol=1e-9)
     memo = mc.Memo(3)
     for k in range(5):
         memo.put(k, k)

@@ -256,10 +256,13 @@ class Mechanics:
         """(3.21): the contact forces of least norm that hold the object in the given modes
         (memoised per state and modes)."""
         key = (state.key, modes)
-        if key not in self._forces:
+        if not state.key or key not in self._forces:
             A, b, C, l = force_constraints(state, modes)
             n = A.shape[1]
-            self._forces.put(key, self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l))
+            lam = self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l)
+            if not state.key:
+                return lam  # a state made by hand, not by state(): nothing to key it by
+            self._forces.put(key, lam)
         lam = self._forces.get(key)
         return None if lam is None else lam.copy()
 
@@ -307,9 +310,11 @@ class Mechanics:
         """(3.25): the body twist closest to v_d that the environment modes allow. The reduced
         constraints are memoised per state and modes: only the objective changes with v_d."""
         key = (state.key, modes)
-        if key not in self._velocity:
-            self._velocity.put(key, self.solver.reduce(*velocity_constraints(state, modes)))
-        red = self._velocity.get(key)
+        red = self._velocity.get(key) if state.key else None
+        if red is None and (not state.key or key not in self._velocity):
+            red = self.solver.reduce(*velocity_constraints(state, modes))
+            if state.key:
+                self._velocity.put(key, red)
         return None if red is None else self.solver.solve_reduced(red, _EYE3, -np.asarray(v_d, float))
 
     def mass_matrix(self) -> np.ndarray:

@@ -45,14 +45,16 @@ def exp(xi) -> np.ndarray:
 
     For omega -> 0 the limit is the pure translation (the report's "identities").
     """
-    vx, vy, w = float(xi[0]), float(xi[1]), float(xi[2])
+    c, s, tx, ty = _exp_parts(float(xi[0]), float(xi[1]), float(xi[2]))
+    return np.array([[c, -s, tx], [s, c, ty], [0.0, 0.0, 1.0]])
+
+
+def _exp_parts(vx: float, vy: float, w: float):
+    """cos, sin of the rotation and the translation (t_x, t_y) of exp of the twist (vx, vy, w)."""
     c, s = math.cos(w), math.sin(w)
     if abs(w) < _SMALL:
-        tx, ty = vx - 0.5 * w * vy, vy + 0.5 * w * vx
-    else:
-        tx = (vx * s - vy * (1.0 - c)) / w
-        ty = (vx * (1.0 - c) + vy * s) / w
-    return np.array([[c, -s, tx], [s, c, ty], [0.0, 0.0, 1.0]])
+        return c, s, vx - 0.5 * w * vy, vy + 0.5 * w * vx
+    return c, s, (vx * s - vy * (1.0 - c)) / w, (vx * (1.0 - c) + vy * s) / w
 
 
 def log(g: np.ndarray) -> np.ndarray:
@@ -89,13 +91,8 @@ def integrate(q, v_b, dt: float) -> np.ndarray:
     """(3.7)/(3.26): pose after moving with body twist v_b for dt, g_WB(q) exp(v_b dt), written out
     (the hot path of every extension; the product of the matrices is tested against it)."""
     dt = float(dt)
-    vx, vy, w = float(v_b[0]) * dt, float(v_b[1]) * dt, float(v_b[2]) * dt
-    cw, sw = math.cos(w), math.sin(w)
-    if abs(w) < _SMALL:
-        tx, ty = vx - 0.5 * w * vy, vy + 0.5 * w * vx
-    else:
-        tx = (vx * sw - vy * (1.0 - cw)) / w
-        ty = (vx * (1.0 - cw) + vy * sw) / w
+    w = float(v_b[2]) * dt
+    _, _, tx, ty = _exp_parts(float(v_b[0]) * dt, float(v_b[1]) * dt, w)
     th = float(q[2])
     c, s = math.cos(th), math.sin(th)
     return np.array([float(q[0]) + c * tx - s * ty, float(q[1]) + s * tx + c * ty, wrap(th + w)])
