@@ -187,3 +187,15 @@ def test_effort_pass_lowers_effort_and_keeps_the_path():
     slack = [(w, c["drone"]) for w in light for c in w["contacts"] if c["type"] == "attachment" and c["mode"] == "loose"]
     weight = [d["mass"] * docs[True]["gravity"] for d in docs[True]["drones"]]
     assert slack and all(np.allclose(w["thrusts"][j], [0.0, weight[j]], atol=1e-6) for w, j in slack)
+
+
+def test_goal_connection_weighs_the_angle_by_goal_w_r():
+    """The goal connection picks the node closest to the goal by (3.9) with the angle weighted by
+    goal_w_r: 0.3 m off is closer than 0.2 rad off at 2, farther at 1."""
+    from uav_manip_planner.planner import make_planner
+    from uav_manip_planner.scenario import load_scenario
+    sc = load_scenario("square_over_bump", "1")
+    off_x, off_angle = sc.goal + [0.3, 0.0, 0.0], sc.goal + [0.0, 0.0, 0.2]
+    for w, closer in ((2.0, off_x), (1.0, off_angle)):
+        rrt = make_planner(sc, api.planner_options("default", goal_w_r=w), sc.start, sc.goal, 0.2, 0)
+        assert min((off_x, off_angle), key=rrt.goal_distance) is closer

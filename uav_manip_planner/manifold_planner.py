@@ -51,7 +51,8 @@
   where one or two cables cannot hold a turned object; resting ones pull the
   tree towards poses the world holds.
 - Goal connection. After each extension towards a sample, the new node
-  closest to the goal is extended towards the goal. Such an extension stops
+  closest to the goal (angle weighted twice, ``goal_w_r``) is extended
+  towards the goal. Such an extension stops
   where it comes, in the air, within ``goal_cover_radius`` of a node the tree
   already had: that node's goal extensions have been tried, and in free space
   the same carry would only be flown again.
@@ -131,8 +132,8 @@ class ManifoldRRT(RRT):
         for _ in range(self.opt.goal_connect):
             if not added or (deadline is not None and deadline()):
                 break
-            best = min(added, key=lambda i: se2.distance(self.nodes[i].pose, self.goal, self.opt.w_r))
-            d = se2.distance(self.nodes[best].pose, self.goal, self.opt.w_r)
+            best = min(added, key=lambda i: self.goal_distance(self.nodes[i].pose))
+            d = self.goal_distance(self.nodes[best].pose)
             if d >= best_d - 1e-9 or (d < self.goal_radius and self.can_hold(best)):
                 break
             best_d = d
@@ -141,6 +142,11 @@ class ManifoldRRT(RRT):
             if not new:
                 break
         return added
+
+    def goal_distance(self, q) -> float:
+        """(3.9) to the goal with the angle weighted by ``goal_w_r``: how the goal connection picks
+        the node it extends and judges its progress (w_r when unset)."""
+        return se2.distance(q, self.goal, self.opt.w_r if self.opt.goal_w_r is None else self.opt.goal_w_r)
 
     def motions_to_try(self, q_rand) -> int:
         """How many distinct motions one extension follows: towards the goal only the best few
