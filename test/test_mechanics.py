@@ -283,7 +283,8 @@ def test_memoised_results_equal_fresh_ones(surface):
     heavy = dataclasses.replace(st, F_e=2.0 * st.F_e, key=b"")
     assert np.allclose(m.solve_forces(heavy, modes), 2.0 * fresh.solve_forces(fst, modes), atol=1e-9)
     assert np.allclose(residual(heavy, m.solve_forces(heavy, modes)), 0.0, atol=1e-9)
-    memo = mc.Memo(3)
+    from uav_manip_planner.memo import Memo
+    memo = Memo(3)
     for k in range(5):
         memo.put(k, k)
     assert [k in memo for k in range(5)] == [False, False, True, True, True]

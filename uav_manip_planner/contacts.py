@@ -21,6 +21,7 @@ from typing import List, Optional
 import numpy as np
 import pymunk
 
+from .memo import Memo
 from .scenario import HalfPlanes, Scenario
 
 CONTACT_MARGIN = 0.005
@@ -64,7 +65,7 @@ class ContactDetector:
                        for poly in scenario.obj.polygons]
         self.space.add(self.body, *self.shapes)
         self._halfplanes = [HalfPlanes(shape.vertices) for shape in scenario.environment]
-        self._memo: dict = {}
+        self._memo = Memo(MEMO)
         self._check_depth = min(margin, scenario.max_penetration)
         self._object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]
         self._env_polys = [np.asarray(shape.vertices, float) for shape in scenario.environment]
@@ -75,14 +76,9 @@ class ContactDetector:
         result is read-only."""
         x, y, th = float(q[0]), float(q[1]), float(q[2])
         key = (x, y, th)
-        hit = self._memo.get(key)
-        if hit is not None:
-            return hit
-        out = self._detect(x, y, th)
-        if len(self._memo) >= MEMO:
-            del self._memo[next(iter(self._memo))]
-        self._memo[key] = out
-        return out
+        if key not in self._memo:
+            self._memo.put(key, self._detect(x, y, th))
+        return self._memo.get(key)
 
     def _detect(self, x: float, y: float, th: float) -> ContactSet:
         self.body.position = (x, y)

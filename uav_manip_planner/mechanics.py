@@ -33,6 +33,7 @@ import numpy as np
 
 from . import se2
 from .contacts import Contact, ContactDetector, attachment_contacts
+from .memo import Memo
 from .qp import QPSolver
 from .scenario import ATT_MODES, ENV_MODES, HalfPlanes, Scenario
 
@@ -44,25 +45,6 @@ DRONE_RADIUS = 0.1
 Modes = Tuple[str, ...]
 MEMO_SIZE = 8192
 _EYE3 = np.eye(3)
-
-
-class Memo:
-    """A dict of at most ``size`` entries; the oldest goes first when it is full."""
-
-    def __init__(self, size: int = MEMO_SIZE):
-        self.size = size
-        self._d: dict = {}
-
-    def __contains__(self, key) -> bool:
-        return key in self._d
-
-    def get(self, key):
-        return self._d.get(key)
-
-    def put(self, key, value) -> None:
-        if len(self._d) >= self.size:
-            del self._d[next(iter(self._d))]
-        self._d[key] = value
 
 
 # --------------------------------------------------------------------------- grasp map
@@ -140,6 +122,30 @@ class PoseState:
     @property
     def contacts(self) -> List[Contact]:
         return self.env + self.att
+
+
+def _memoised(memo, state: PoseState, modes: Modes, compute):
+    """compute() once per (state, modes) in memo; a state made by hand, not by Mechanics.state,
+    has no key and is computed every time."""
+    if not state.key:
+        return compute()
+    key = (state.key, modes)
+    if key not in memo:
+        memo.put(key, compute())
+    return memo.get(key)
+
+
+def cable_force_maps(state: PoseState) -> List[np.ndarray]:
+    """For each drone j, the (2, 2n) matrix S_j with f_j = S_j lambda: its cable's force on the
+    object in the world frame (R_WB R_BC of (3.11) on the attachment's lambda)."""
+    n, n_env = 2 * len(state.contacts), len(state.env)
+    r = rotation(state.q[2])
+    out = []
+    for j, c in enumerate(state.att):
+        S = np.zeros((2, n))
+        S[:, 2 * (n_env + j):2 * (n_env + j) + 2] = r @ contact_rotation(c.normal)
+        out.append(S)
+    return out
 
 
 def force_constraints(state: PoseState, modes: Modes):
@@ -228,9 +234,9 @@ class Mechanics:
         self._obj_planes = [HalfPlanes(p) for p in scenario.obj.polygons]
         obj = scenario.obj
         cx, cy = obj.com
-        self._states = Memo()
-        self._forces = Memo()
-        self._velocity = Memo()
+        self._states = Memo(MEMO_SIZE)
+        self._forces = Memo(MEMO_SIZE)
+        self._velocity = Memo(MEMO_SIZE)
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
 
@@ -255,15 +261,11 @@ class Mechanics:
     def solve_forces(self, state: PoseState, modes: Modes) -> Optional[np.ndarray]:
         """(3.21): the contact forces of least norm that hold the object in the given modes
         (memoised per state and modes)."""
-        key = (state.key, modes)
-        if not state.key or key not in self._forces:
+        def least_norm():
             A, b, C, l = force_constraints(state, modes)
             n = A.shape[1]
-            lam = self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l)
-            if not state.key:
-                return lam  # a state made by hand, not by state(): nothing to key it by
-            self._forces.put(key, lam)
-        lam = self._forces.get(key)
+            return self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l)
+        lam = _memoised(self._forces, state, modes, least_norm)
         return None if lam is None else lam.copy()
 
     def solve_forces_towards(self, state: PoseState, modes: Modes, directions: np.ndarray,
@@ -275,12 +277,10 @@ class Mechanics:
         drone j in the world frame; the constraints of the modes as in (3.20)."""
         A, b, C, l = force_constraints(state, modes)
         n, m = A.shape[1], len(state.att)
-        n_env = len(state.env)
-        r = rotation(state.q[2])
         H = 2.0 * eps * np.eye(n + m)
-        for j, c in enumerate(state.att):
+        for j, S in enumerate(cable_force_maps(state)):
             rows = np.zeros((2, n + m))
-            rows[:, 2 * (n_env + j):2 * (n_env + j) + 2] = r @ contact_rotation(c.normal)
+            rows[:, :n] = S
             rows[:, n + j] = -np.asarray(directions[j], float)
             H += 2.0 * rows.T @ rows
         A2 = np.hstack([A, np.zeros((A.shape[0], m))])
@@ -295,13 +295,10 @@ class Mechanics:
         thrust (3.15) of drone j and f_j its cable's force in the world frame. The environment
         then carries what it can; a loose cable's force is zero by its mode."""
         A, b, C, l = force_constraints(state, modes)
-        n, n_env = A.shape[1], len(state.env)
-        r = rotation(state.q[2])
+        n = A.shape[1]
         H = 2.0 * eps * np.eye(n)
         g = np.zeros(n)
-        for j, (c, d) in enumerate(zip(state.att, self.scenario.drones)):
-            S = np.zeros((2, n))
-            S[:, 2 * (n_env + j):2 * (n_env + j) + 2] = r @ contact_rotation(c.normal)
+        for S, d in zip(cable_force_maps(state), self.scenario.drones):
             H += 2.0 * S.T @ S
             g += 2.0 * S.T @ np.array([0.0, d.mass * self.scenario.gravity])
         return self.solver.solve(H, g, A, b, C, l)
@@ -309,12 +306,8 @@ class Mechanics:
     def solve_velocity(self, state: PoseState, modes: Modes, v_d) -> Optional[np.ndarray]:
         """(3.25): the body twist closest to v_d that the environment modes allow. The reduced
         constraints are memoised per state and modes: only the objective changes with v_d."""
-        key = (state.key, modes)
-        red = self._velocity.get(key) if state.key else None
-        if red is None and (not state.key or key not in self._velocity):
-            red = self.solver.reduce(*velocity_constraints(state, modes))
-            if state.key:
-                self._velocity.put(key, red)
+        red = _memoised(self._velocity, state, modes,
+                        lambda: self.solver.reduce(*velocity_constraints(state, modes)))
         return None if red is None else self.solver.solve_reduced(red, _EYE3, -np.asarray(v_d, float))
 
     def mass_matrix(self) -> np.ndarray:
