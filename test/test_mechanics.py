@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from uav_manip_planner import mechanics as mc
+from uav_manip_planner import se2
 from uav_manip_planner.contacts import ContactDetector
 from uav_manip_planner.qp import QPSolver
 from uav_manip_planner.scenario import load_scenario
@@ -24,6 +25,9 @@ def test_contact_map_is_force_and_moment_at_the_point():
         f_body = mc.contact_rotation(n) @ lam
         expected = np.array([f_body[0], f_body[1], cross(p, f_body)])
         assert np.allclose(mc.contact_map(p, n) @ lam, expected)
+        # the written-out map is the product (3.10)-(3.12)
+        ad = se2.adjoint(se2.inverse(mc.contact_transform(p, n)))
+        assert np.allclose(mc.contact_map(p, n), ad.T @ np.vstack([np.eye(2), np.zeros((1, 2))]), atol=1e-12)
         # (3.11): the contact frame's y axis is the normal, right-handed
         R = mc.contact_rotation(n)
         assert np.allclose(R[:, 1], n) and np.isclose(np.linalg.det(R), 1.0)

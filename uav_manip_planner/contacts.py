@@ -95,7 +95,7 @@ class ContactDetector:
                 if idx is None:
                     continue
                 cps = info.contact_point_set
-                n_ab = np.array([cps.normal.x, cps.normal.y])  # from object to environment (world)
+                nx, ny = -cps.normal.x, -cps.normal.y  # world normal into the object
                 sat = None
                 for pt in cps.points:
                     depth = -(pt.distance + self.margin)
@@ -109,13 +109,12 @@ class ContactDetector:
                             sat = sat_depth(world, self._env_polys[idx])
                         depth = min(depth, sat)
                     max_depth = max(max_depth, depth)
-                    pw = np.array([pt.point_a.x, pt.point_a.y]) - self.margin * n_ab
-                    nw = -n_ab
-                    if self._internal(pw, nw):
+                    px, py = pt.point_a.x + self.margin * nx, pt.point_a.y + self.margin * ny
+                    if self._internal(px, py, nx, ny):
                         continue
-                    d = pw - (x, y)
-                    pb = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-                    nb = np.array([c * nw[0] + s * nw[1], -s * nw[0] + c * nw[1]])
+                    dx, dy = px - x, py - y
+                    pb = np.array([c * dx + s * dy, -s * dx + c * dy])
+                    nb = np.array([c * nx + s * ny, -s * nx + c * ny])
                     found.append(Contact("environment", pb, nb, mu_obj * env[idx].friction, depth, idx))
         return ContactSet(_merge(found), max_depth)
 
@@ -140,13 +139,13 @@ class ContactDetector:
                     best = y
         return best
 
-    def _internal(self, point: np.ndarray, normal: np.ndarray) -> bool:
-        """True for a contact on a face shared by two abutting environment shapes.
+    def _internal(self, px: float, py: float, nx: float, ny: float) -> bool:
+        """True for a contact at world point (px, py) with normal (nx, ny) on a face shared by two
+        abutting environment shapes.
 
         Such a face is not a surface: just off it, on the object's side, there is
         environment again. The probe is 3 margins along the normal."""
-        px = float(point[0]) + 3.0 * self.margin * float(normal[0])
-        py = float(point[1]) + 3.0 * self.margin * float(normal[1])
+        px, py = px + 3.0 * self.margin * nx, py + 3.0 * self.margin * ny
         return any(h.contains(px, py, 1e-9) for h in self._halfplanes)
 
 

@@ -198,7 +198,8 @@ class ManifoldRRT(RRT):
 
     @staticmethod
     def _jump(a: np.ndarray, b: np.ndarray) -> float:
-        return float(np.max(np.linalg.norm(np.asarray(a) - np.asarray(b), axis=1)))
+        d = np.asarray(a) - np.asarray(b)
+        return float(np.sqrt((d * d).sum(axis=1)).max())
 
     def transfer(self, i_node: int, st: PoseState, target) -> Optional[List[int]]:
         """Smooth drone motion (6.4) while the object rests: waypoints at node i_node's pose that move
@@ -307,13 +308,13 @@ class ManifoldRRT(RRT):
         groups: List[list] = []  # [distance to the wanted motion, v_o, steer kind, [env modes]]
         for kind in steers:
             v_d = self.steer(near.pose, q_rand, kind)
-            if np.max(np.abs(v_d)) < self.opt.velocity_threshold:
+            if abs(v_d).max() < self.opt.velocity_threshold:
                 continue
             for env_modes in self.env_mode_list(st):
                 v_o = self.mech.solve_velocity(st, env_modes, v_d)
-                if v_o is None or np.max(np.abs(v_o)) < self.opt.velocity_threshold:
+                if v_o is None or abs(v_o).max() < self.opt.velocity_threshold:
                     continue
-                same = next((g for g in groups if np.max(np.abs(v_o - g[1])) < _MERGE_TWIST), None)
+                same = next((g for g in groups if abs(v_o - g[1]).max() < _MERGE_TWIST), None)
                 if same is not None:
                     same[3].append(env_modes)  # the same motion; its forces may differ
                 else:
@@ -374,7 +375,7 @@ class ManifoldRRT(RRT):
             if added:
                 v_d = self.steer(st.q, target, kind)
                 v_o = self.mech.solve_velocity(st, env_modes, v_d)
-                if v_o is None or np.max(np.abs(v_o)) < self.opt.velocity_threshold:
+                if v_o is None or abs(v_o).max() < self.opt.velocity_threshold:
                     break  # v_o = 0: the manifold's closest point to the target
             chosen = first if first is not None and not added else \
                 self.forces_for(st, env_modes, prev_att, prev_drones)
@@ -455,7 +456,7 @@ class ManifoldRRT(RRT):
         for att in self.att_mode_order(len(st.att), previous_att):
             modes = tuple(env_modes) + att
             sol = self.mech.solve_quasi_dynamic(st, modes, v_d, h)
-            if sol is None or np.max(np.abs(sol[0])) * h < self.opt.velocity_threshold:
+            if sol is None or abs(sol[0]).max() * h < self.opt.velocity_threshold:
                 continue
             ds = self.mech.drones(st, modes, sol[1], previous_drones)
             if not ds.valid or (previous_drones is not None and

@@ -55,16 +55,23 @@ def contact_transform(p, n) -> np.ndarray:
 
 
 def contact_map(p, n) -> np.ndarray:
-    """(3.12): G_i = Ad^T_{g_BC^-1} [I2; 0], mapping lambda_i (contact frame) to the body wrench."""
-    ad = se2.adjoint(se2.inverse(contact_transform(p, n)))
-    return ad.T @ np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+    """(3.12): G_i = Ad^T_{g_BC^-1} [I2; 0], mapping lambda_i (contact frame) to the body wrench.
+
+    Written out: the force R_BC lambda_i and its moment p x (R_BC lambda_i) about the body
+    origin, so G_i = [R_BC; p_x R_BC[1] - p_y R_BC[0]] (the product of (3.10)-(3.12) is tested
+    equal)."""
+    return grasp_map([Contact("environment", np.asarray(p, float), np.asarray(n, float))])
 
 
 def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
-    """(3.13): G = [G_1, ..., G_n], so that F^B = G lambda and v_c = G^T v_b (3.14)."""
-    if not contacts:
-        return np.zeros((3, 0))
-    return np.hstack([contact_map(c.point, c.normal) for c in contacts])
+    """(3.13): G = [G_1, ..., G_n], so that F^B = G lambda and v_c = G^T v_b (3.14); each G_i as
+    in :func:`contact_map`."""
+    G = np.zeros((3, 2 * len(contacts)))
+    for i, c in enumerate(contacts):
+        (px, py), (n0, n1) = c.point, c.normal
+        G[:, 2 * i] = (n1, -n0, -px * n0 - py * n1)
+        G[:, 2 * i + 1] = (n0, n1, px * n1 - py * n0)
+    return G
 
 
 def contact_rotation(n) -> np.ndarray:
@@ -149,42 +156,39 @@ def cable_force_maps(state: PoseState) -> List[np.ndarray]:
 
 
 def force_constraints(state: PoseState, modes: Modes):
-    """(3.17), (3.18), (3.19) as the system (3.20): A lambda = b, C lambda >= l."""
-    n = len(state.contacts)
-    A_rows, b, C_rows, l = [state.G], [-state.F_e], [], []
+    """(3.17), (3.18), (3.19) as the system (3.20): A lambda = b, C lambda >= l.
 
-    def row(i, coeffs):
-        r = np.zeros(2 * n)
-        r[2 * i], r[2 * i + 1] = coeffs
-        return r
-
+    Per contact i (lambda_i = (x, y) in its frame): separate or loose, x = y = 0; fixed,
+    y >= margin and -mu y <= x <= mu y; right-slide (left-slide), x = -mu y (x = mu y) and
+    y >= margin; strained, -y >= margin."""
+    n = 2 * len(state.contacts)
+    eq, ineq = [], []  # (contact, coefficient of x, coefficient of y, bound)
     for i, (c, m) in enumerate(zip(state.contacts, modes)):
         mu = c.mu
         if m in ("separate", "loose"):
-            A_rows += [row(i, (1, 0))[None], row(i, (0, 1))[None]]
-            b += [[0.0], [0.0]]
+            eq += [(i, 1.0, 0.0), (i, 0.0, 1.0)]
         elif m == "fixed":
-            C_rows += [row(i, (0, 1)), row(i, (-1, mu)), row(i, (1, mu))]
-            l += [FORCE_MARGIN, 0.0, 0.0]
+            ineq += [(i, 0.0, 1.0, FORCE_MARGIN), (i, -1.0, mu, 0.0), (i, 1.0, mu, 0.0)]
         elif m == "right-slide":
-            A_rows.append(row(i, (1, mu))[None])
-            b.append([0.0])
-            C_rows.append(row(i, (0, 1)))
-            l.append(FORCE_MARGIN)
+            eq.append((i, 1.0, mu))
+            ineq.append((i, 0.0, 1.0, FORCE_MARGIN))
         elif m == "left-slide":
-            A_rows.append(row(i, (-1, mu))[None])
-            b.append([0.0])
-            C_rows.append(row(i, (0, 1)))
-            l.append(FORCE_MARGIN)
+            eq.append((i, -1.0, mu))
+            ineq.append((i, 0.0, 1.0, FORCE_MARGIN))
         elif m == "strained":
-            C_rows.append(row(i, (0, -1)))
-            l.append(FORCE_MARGIN)
+            ineq.append((i, 0.0, -1.0, FORCE_MARGIN))
         else:
             raise ValueError(f"contact {i}: unknown mode {m!r}")
-    A = np.vstack(A_rows)
-    bb = np.concatenate([np.atleast_1d(np.asarray(x, float)).ravel() for x in b])
-    C = np.array(C_rows) if C_rows else np.zeros((0, 2 * n))
-    return A, bb, C, np.array(l, float)
+    A = np.zeros((3 + len(eq), n))
+    A[:3] = state.G
+    for r, (i, cx, cy) in enumerate(eq, start=3):
+        A[r, 2 * i], A[r, 2 * i + 1] = cx, cy
+    C = np.zeros((len(ineq), n))
+    for r, (i, cx, cy, _) in enumerate(ineq):
+        C[r, 2 * i], C[r, 2 * i + 1] = cx, cy
+    b = np.zeros(3 + len(eq))
+    b[:3] = -state.F_e
+    return A, b, C, np.array([row[3] for row in ineq], float)
 
 
 def velocity_constraints(state: PoseState, modes: Modes):
@@ -378,7 +382,8 @@ class Mechanics:
         q = state.q
         r = rotation(q[2])
         n_env = len(state.env)
-        forces = self.world_forces(state, lam)[n_env:]
+        forces = np.array([r @ contact_rotation(c.normal) @ lam[2 * (n_env + j):2 * (n_env + j) + 2]
+                           for j, c in enumerate(state.att)]).reshape(-1, 2)
         positions = np.zeros((len(sc.drones), 2))
         thrusts = np.zeros((len(sc.drones), 2))
         reason = None

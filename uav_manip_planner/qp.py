@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Dict, Optional, Tuple
 
 import numpy as np
+from scipy.linalg.lapack import dgesdd as _gesdd
 
 FEASIBILITY_TOL = 1e-6
 PROXSUITE_MAX_ITER = 300
@@ -88,10 +89,12 @@ class QPSolver:
         if A is None or A.shape[0] == 0:
             x0, N = None, None
         else:
-            u, sv, vt = np.linalg.svd(A)
+            u, sv, vt, info = _gesdd(A)  # LAPACK's SVD as numpy's, without its per-call checks
+            if info != 0:
+                u, sv, vt = np.linalg.svd(A)
             rank = int(np.count_nonzero(sv > 1e-10 * max(1.0, sv[0]))) if len(sv) else 0
             x0 = vt[:rank].T @ ((u[:, :rank].T @ b) / sv[:rank])
-            if np.max(np.abs(A @ x0 - b)) > FEASIBILITY_TOL:
+            if abs(A @ x0 - b).max() > FEASIBILITY_TOL:
                 return None
             N = vt[rank:].T
         if C is None or C.shape[0] == 0:
@@ -120,11 +123,11 @@ class QPSolver:
         else:
             z = self._solve(N.T @ H @ N, N.T @ (H @ x0 + g), None, None, red.Cz, red.lz)
             x = None if z is None else x0 + N @ z
-        if x is None or not np.all(np.isfinite(x)):
+        if x is None or not np.isfinite(x).all():
             return None
-        if red.A is not None and len(red.b) and np.max(np.abs(red.A @ x - red.b)) > FEASIBILITY_TOL:
+        if red.A is not None and len(red.b) and abs(red.A @ x - red.b).max() > FEASIBILITY_TOL:
             return None
-        if red.C is not None and np.min(red.C @ x - red.l) < -FEASIBILITY_TOL:
+        if red.C is not None and (red.C @ x - red.l).min() < -FEASIBILITY_TOL:
             return None
         return x
 
