@@ -240,6 +240,7 @@ class Mechanics:
         cx, cy = obj.com
         self._states = Memo(MEMO_SIZE)
         self._forces = Memo(MEMO_SIZE)
+        self._force_reductions = Memo(MEMO_SIZE)
         self._velocity = Memo(MEMO_SIZE)
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
@@ -262,13 +263,22 @@ class Mechanics:
         return enumerate_modes(len(state.env), len(state.att), sc.env_modes if env_modes is None else env_modes,
                                sc.require_contact if require_contact is None else require_contact)
 
+    def force_reduction(self, state: PoseState, modes: Modes):
+        """The constraints (3.20) of the modes with the equalities eliminated (qp.Reduced, None when
+        they contradict), memoised per state and modes: least-norm (3.21) and least-thrust forces
+        at one state and modes share one elimination."""
+        return _memoised(self._force_reductions, state, modes,
+                         lambda: self.solver.reduce(*force_constraints(state, modes)))
+
     def solve_forces(self, state: PoseState, modes: Modes) -> Optional[np.ndarray]:
         """(3.21): the contact forces of least norm that hold the object in the given modes
         (memoised per state and modes)."""
         def least_norm():
-            A, b, C, l = force_constraints(state, modes)
-            n = A.shape[1]
-            return self.solver.solve(np.eye(n), np.zeros(n), A, b, C, l)
+            red = self.force_reduction(state, modes)
+            if red is None:
+                return None
+            n = len(red.x0)
+            return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
         lam = _memoised(self._forces, state, modes, least_norm)
         return None if lam is None else lam.copy()
 
@@ -298,14 +308,16 @@ class Mechanics:
         (constraints (3.20)) that minimise sum_j |T_j|^2 + eps |lambda|^2, T_j = f_j + m_j g e_y the
         thrust (3.15) of drone j and f_j its cable's force in the world frame. The environment
         then carries what it can; a loose cable's force is zero by its mode."""
-        A, b, C, l = force_constraints(state, modes)
-        n = A.shape[1]
+        red = self.force_reduction(state, modes)
+        if red is None:
+            return None
+        n = len(red.x0)
         H = 2.0 * eps * np.eye(n)
         g = np.zeros(n)
         for S, d in zip(cable_force_maps(state), self.scenario.drones):
             H += 2.0 * S.T @ S
             g += 2.0 * S.T @ np.array([0.0, d.mass * self.scenario.gravity])
-        return self.solver.solve(H, g, A, b, C, l)
+        return self.solver.solve_reduced(red, H, g)
 
     def solve_velocity(self, state: PoseState, modes: Modes, v_d) -> Optional[np.ndarray]:
         """(3.25): the body twist closest to v_d that the environment modes allow. The reduced

@@ -72,20 +72,24 @@ class QPSolver:
 
         The equalities are eliminated first (:meth:`reduce`), then the inequality QP
         in the reduced variables is solved (:meth:`solve_reduced`)."""
-        t0 = time.perf_counter()
-        try:
-            red = self.reduce(A, b, C, l)
-            return None if red is None else self._finish(red, H, g)
-        finally:
-            self.stats.solves += 1
-            self.stats.seconds += time.perf_counter() - t0
+        red = self.reduce(A, b, C, l)
+        return None if red is None else self.solve_reduced(red, H, g)
 
     def reduce(self, A, b, C=None, l=None) -> Optional["Reduced"]:
         """Eliminate A x = b: x = x0 + N z with x0 the least-squares solution and N a basis of A's
         null space (SVD). Redundant or contradictory equality rows, which the mode constraints
         produce (collinear contacts, zeroed forces), then cost nothing; an inconsistent system
         gives None (infeasible at once). The result serves any objective (H, g) on the same
-        constraints (:meth:`solve_reduced`)."""
+        constraints (:meth:`solve_reduced`). Its time counts in the QP time, and an infeasible
+        reduction counts as a solve (the QP it was for is answered)."""
+        t0 = time.perf_counter()
+        red = self._reduce(A, b, C, l)
+        self.stats.solves += red is None
+        self.stats.seconds += time.perf_counter() - t0
+        return red
+
+    @staticmethod
+    def _reduce(A, b, C, l) -> Optional["Reduced"]:
         if A is None or A.shape[0] == 0:
             x0, N = None, None
         else:
