@@ -358,10 +358,11 @@ class ManifoldRRT(RRT):
 
     def extend_along(self, i_from: int, st: PoseState, env_modes: Tuple[str, ...], v_o, target,
                      kind: str, deadline=None, allow_duplicate: bool = False,
-                     first=None) -> List[int]:
+                     first=None, max_cost: float = math.inf) -> List[int]:
         """Follow one environment mode from node i_from towards target; return the nodes added.
 
-        ``first``: the forces already found for the first step (modes, lambda, drones)."""
+        ``first``: the forces already found for the first step (modes, lambda, drones). The
+        extension stops before a node whose cost would reach ``max_cost``."""
         added: List[int] = []
         parent = i_from
         prev_att, prev_drones = self._edge_state(self.nodes[i_from], len(st.att))
@@ -410,9 +411,10 @@ class ManifoldRRT(RRT):
                 break
             last_v = v_o
             step_len = length * dt
-            idx = self.add_node(Node(q_new, parent, modes, ds, lam,
-                                     self.nodes[parent].cost + self.edge_cost(step_len, ds.thrusts), motion),
-                                allow_duplicate)
+            cost = self.nodes[parent].cost + self.edge_cost(step_len, ds.thrusts)
+            if cost >= max_cost:
+                break
+            idx = self.add_node(Node(q_new, parent, modes, ds, lam, cost, motion), allow_duplicate)
             if idx is None:
                 break
             added.append(idx)
@@ -599,9 +601,9 @@ class ManifoldRRT(RRT):
                     continue  # already (nearly) straight: nothing to gain
                 budget -= 1
                 size = len(self.nodes)
-                new = self.connect(path[i], path[j], path[j + 1] if j + 1 < len(path) else None)
-                if new is not None and (self.nodes[new[-1]].cost - self.nodes[path[i]].cost
-                                        < self.nodes[path[j]].cost - self.nodes[path[i]].cost - 1e-12):
+                bound = self.nodes[path[j]].cost - 1e-12  # the new stretch must cost less than the old
+                new = self.connect(path[i], path[j], path[j + 1] if j + 1 < len(path) else None, bound)
+                if new is not None and self.nodes[new[-1]].cost < bound:
                     path = path[:i + 1] + self._splice(new, path[j]) + path[j + 1:]
                     break
                 self._truncate(size)  # a failed or dearer try leaves no trace in the tree
@@ -613,8 +615,9 @@ class ManifoldRRT(RRT):
         del self.nodes[size:]
         del self._fails[size:]
 
-    def connect(self, a: int, b: int, after: Optional[int]) -> Optional[List[int]]:
-        """Nodes of a direct extension from node a that lands exactly on node b's pose, or None.
+    def connect(self, a: int, b: int, after: Optional[int], max_cost: float = math.inf) -> Optional[List[int]]:
+        """Nodes of a direct extension from node a that lands exactly on node b's pose at a cost
+        below ``max_cost``, or None.
 
         The drones at the landing may not jump to those of b's outgoing edge (to ``after``)."""
         target = self.nodes[b].pose
@@ -625,7 +628,8 @@ class ManifoldRRT(RRT):
             if v_o is None or self.twist_norm(v_o - v_d) > 1e-9:
                 continue  # b is not straight along this mode's manifold
             size = len(self.nodes)
-            added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True)
+            added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True,
+                                      max_cost=max_cost)
             ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
             if ok and after is not None:
                 jump = np.linalg.norm(self.nodes[after].drones.positions - self.nodes[added[-1]].drones.positions,
