@@ -131,12 +131,12 @@ class PoseState:
         return self.env + self.att
 
 
-def _memoised(memo, state: PoseState, modes: Modes, compute):
-    """compute() once per (state, modes) in memo; a state made by hand, not by Mechanics.state,
-    has no key and is computed every time."""
+def _memoised(memo, state: PoseState, what: tuple, compute):
+    """compute() once per (state, what) in memo (what: the modes, or the parameters of the
+    problem); a state made by hand, not by Mechanics.state, has no key and is computed every time."""
     if not state.key:
         return compute()
-    key = (state.key, modes)
+    key = (state.key, what)
     if key not in memo:
         memo.put(key, compute())
     return memo.get(key)
@@ -241,6 +241,7 @@ class Mechanics:
         self._states = Memo(MEMO_SIZE)
         self._forces = Memo(MEMO_SIZE)
         self._force_reductions = Memo(MEMO_SIZE)
+        self._thrust_objectives = Memo(MEMO_SIZE)
         self._velocity = Memo(MEMO_SIZE)
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
@@ -311,13 +312,16 @@ class Mechanics:
         red = self.force_reduction(state, modes)
         if red is None:
             return None
-        n = len(red.x0)
-        H = 2.0 * eps * np.eye(n)
-        g = np.zeros(n)
-        for S, d in zip(cable_force_maps(state), self.scenario.drones):
-            H += 2.0 * S.T @ S
-            g += 2.0 * S.T @ np.array([0.0, d.mass * self.scenario.gravity])
-        return self.solver.solve_reduced(red, H, g)
+
+        def objective():  # the same for every mode at the state
+            n = len(red.x0)
+            H = 2.0 * eps * np.eye(n)
+            g = np.zeros(n)
+            for S, d in zip(cable_force_maps(state), self.scenario.drones):
+                H += 2.0 * S.T @ S
+                g += 2.0 * S.T @ np.array([0.0, d.mass * self.scenario.gravity])
+            return H, g
+        return self.solver.solve_reduced(red, *_memoised(self._thrust_objectives, state, (eps,), objective))
 
     def solve_velocity(self, state: PoseState, modes: Modes, v_d) -> Optional[np.ndarray]:
         """(3.25): the body twist closest to v_d that the environment modes allow. The reduced
