@@ -199,3 +199,41 @@ def test_goal_connection_weighs_the_angle_by_goal_w_r():
     for w, closer in ((2.0, off_x), (1.0, off_angle)):
         rrt = make_planner(sc, api.planner_options("default", goal_w_r=w), sc.start, sc.goal, 0.2, 0)
         assert min((off_x, off_angle), key=rrt.goal_distance) is closer
+
+
+def test_extension_stops_before_its_cost_bound():
+    """A shortcut attempt (extend_along with max_cost) adds no node whose cost reaches the bound,
+    and up to the bound the same nodes as the unbounded extension."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_on_surface", "1")
+    rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    st = rrt.mech.state(rrt.nodes[0].pose)
+    env = ("right-slide", "right-slide")
+    v_o = rrt.mech.solve_velocity(st, env, rrt.steer(st.q, rrt.goal))
+    free = rrt.extend_along(0, st, env, v_o, rrt.goal, "full")
+    assert len(free) >= 4
+    poses = [rrt.nodes[i].pose.copy() for i in free]
+    bound = rrt.nodes[free[3]].cost
+    rrt._truncate(1)
+    bounded = rrt.extend_along(0, st, env, v_o, rrt.goal, "full", max_cost=bound)
+    assert len(bounded) == 3 and all(rrt.nodes[i].cost < bound for i in bounded)
+    assert all(np.array_equal(rrt.nodes[i].pose, p) for i, p in zip(bounded, poses))
+
+
+
+def test_a_shortcut_onto_the_goal_needs_its_static_hold():
+    """A shortcut that lands on the path's last waypoint (no outgoing edge) is kept only when the
+    goal's static hold follows from the new drones: the plan's last waypoint is that hold."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_on_surface", "1")
+    rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    st = rrt.mech.state(rrt.nodes[0].pose)
+    env = ("right-slide", "right-slide")
+    v_o = rrt.mech.solve_velocity(st, env, rrt.steer(st.q, rrt.goal))
+    slide = rrt.extend_along(0, st, env, v_o, rrt.goal, "full")
+    b, size = slide[2], len(rrt.nodes)
+    landed = rrt.connect(0, b, None)
+    assert landed and np.array_equal(rrt.nodes[landed[-1]].pose, rrt.nodes[b].pose)
+    rrt._truncate(size)
+    rrt.mech.static_hold = lambda state, previous=None: None  # a goal nothing can hold
+    assert rrt.connect(0, b, None) is None and len(rrt.nodes) == size

@@ -282,6 +282,13 @@ def test_memoised_results_equal_fresh_ones(surface):
         for env in (("separate", "fixed"), ("right-slide", "right-slide")):
             direct = QPSolver().solve(np.eye(3), -np.asarray(v_d), *mc.velocity_constraints(st, env))
             assert np.allclose(m.solve_velocity(st, env, v_d), direct, atol=1e-12)
+    # least-norm and least-thrust forces share one elimination: either order gives the same answers
+    thrust_first = mc.Mechanics(sc)
+    tst = thrust_first.state(q)
+    light = thrust_first.solve_forces_min_thrust(tst, modes)
+    assert np.allclose(m.solve_forces_min_thrust(st, modes), light, atol=1e-12)
+    assert np.allclose(thrust_first.solve_forces(tst, modes), fresh.solve_forces(fst, modes), atol=1e-12)
+    assert not np.allclose(light, fresh.solve_forces(fst, modes), atol=1e-3)  # two objectives, two answers
     # a state made by hand (no key) is solved as it is, not answered from the memo
     import dataclasses
     heavy = dataclasses.replace(st, F_e=2.0 * st.F_e, key=b"")
@@ -292,3 +299,25 @@ def test_memoised_results_equal_fresh_ones(surface):
     for k in range(5):
         memo.put(k, k)
     assert [k in memo for k in range(5)] == [False, False, True, True, True]
+
+
+def test_loose_drone_clears_a_vertical_face():
+    """The square turned a quarter clockwise, lying on the bump with one corner at its edge: the
+    lower hook is at the bottom of the right face, and straight above it is the square itself.
+    The loose drone hovers out and up instead, within its cable, clear of the square; with the
+    other cable pulling, the square is held (3.19)."""
+    sc = load_scenario("square_over_bump", "1")
+    m = mc.Mechanics(sc)
+    st = m.state([2.789, 0.696, -1.583])
+    modes = ("fixed", "separate", "strained", "loose")
+    lam = m.solve_forces(st, modes)
+    assert lam is not None and np.allclose(residual(st, lam), 0.0, atol=1e-9)
+    ds = m.drones(st, modes, lam)
+    assert ds.valid, ds.reason
+    q = st.q
+    hook = q[:2] + mc.rotation(q[2]) @ st.att[1].point
+    above = hook + np.array([0.0, mc.SLACK_FRACTION * sc.drones[1].cable_length])
+    assert not m._position_free(above, q)  # straight above is inside the square
+    assert np.linalg.norm(ds.positions[1] - hook) <= sc.drones[1].cable_length
+    assert ds.positions[1][0] > hook[0] + 0.1 and ds.positions[1][1] > hook[1]  # out of the face, up
+    assert np.allclose(ds.thrusts[1], [0.0, sc.drones[1].mass * sc.gravity])

@@ -619,7 +619,8 @@ class ManifoldRRT(RRT):
         """Nodes of a direct extension from node a that lands exactly on node b's pose at a cost
         below ``max_cost``, or None.
 
-        The drones at the landing may not jump to those of b's outgoing edge (to ``after``)."""
+        The drones at the landing may not jump to those of b's outgoing edge (to ``after``); at
+        the end of the path (no ``after``) they must allow b's static hold within that bound."""
         target = self.nodes[b].pose
         st = self.mech.state(self.nodes[a].pose)
         v_d = self.steer(st.q, target)
@@ -631,10 +632,13 @@ class ManifoldRRT(RRT):
             added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True,
                                       max_cost=max_cost)
             ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
-            if ok and after is not None:
-                jump = np.linalg.norm(self.nodes[after].drones.positions - self.nodes[added[-1]].drones.positions,
-                                      axis=1)
-                ok = np.max(jump) <= self.opt.max_drone_jump
+            if ok:
+                landing = self.nodes[added[-1]].drones.positions
+                if after is not None:
+                    ok = self._jump(self.nodes[after].drones.positions, landing) <= self.opt.max_drone_jump
+                else:  # the goal: its static hold must follow from the new drones
+                    hold = self.mech.static_hold(self.mech.state(target), landing)
+                    ok = hold is not None and self._jump(landing, hold[2].positions) <= self.opt.max_drone_jump
             if ok:
                 return added
             self._truncate(size)

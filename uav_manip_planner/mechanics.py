@@ -17,10 +17,12 @@ the limit, and the strict form would forbid mu = 0.
 
 Loose cables. (3.16) needs a force direction, which a loose cable has not.
 A loose drone keeps its previous position when that is still within cable
-length of its attachment point and valid; otherwise it hovers straight above
-the attachment point at ``SLACK_FRACTION`` of the cable length. Either way
-its distance to the attachment point is at most the cable length and its
-thrust is its own weight.
+length of its attachment point and valid; otherwise it hovers at
+``SLACK_FRACTION`` of the cable length from the attachment point: straight
+above it, or where that is not free (the face is vertical and the object
+above the point), halfway between up and the face's outward normal, or along
+that normal. Either way its distance to the attachment point is at most the
+cable length and its thrust is its own weight.
 """
 from __future__ import annotations
 
@@ -417,11 +419,24 @@ class Mechanics:
                 if keep and self._position_free(previous[j], q):
                     positions[j] = previous[j]
                 else:
-                    positions[j] = p_w + np.array([0.0, SLACK_FRACTION * d.cable_length])
+                    positions[j] = self._slack_position(p_w, -(r @ c.normal), d.cable_length, q)
             thrusts[j] = f + np.array([0.0, d.mass * sc.gravity])
             if reason is None:
                 reason = self._limit_violation(d, positions[j], thrusts[j], q)
         return DroneState(positions, thrusts, forces, reason)
+
+    def _slack_position(self, attach: np.ndarray, outward: np.ndarray, cable_length: float, q) -> np.ndarray:
+        """Where a loose drone without a usable previous position hovers: SLACK_FRACTION of its
+        cable length from the attachment point, straight above it, or where that is not free,
+        halfway between up and the face's outward normal, or along that normal (the first
+        free one; straight above when none is)."""
+        up = np.array([0.0, 1.0])
+        half = up + outward
+        for u in (up, half / max(1e-12, math.hypot(half[0], half[1])), outward):
+            p = attach + SLACK_FRACTION * cable_length * u
+            if self._position_free(p, q):
+                return p
+        return attach + SLACK_FRACTION * cable_length * up
 
     def _position_free(self, p, q) -> bool:
         """A drone at world point p is clear (by DRONE_RADIUS) of the environment and of the object at q."""
