@@ -84,3 +84,20 @@ def test_benchmark_tables_side_by_side(tmp_path):
     assert "[2/2" in p.stderr  # progress
     bad = run("uav-manip-bench", "--planner", "nope", "--out", str(out))
     assert bad.returncode == 2 and "nope" in bad.stderr
+
+
+def test_speed_up_and_effort_change_use_the_seeds_both_solve():
+    from uav_manip_planner.benchmark import summarize
+
+    def row(planner, seed, ok, t, effort):
+        return {"scenario": "s", "variant": "1", "planner": planner, "seed": seed, "success": ok,
+                "planning_time_s": t, "tree_nodes": 10, "path_nodes": 5, "sampled_nodes": 3,
+                "min_goal_distance": 0.1, "valid": True, "qp_solves": 100, "qp_time_s": 0.004,
+                "effort": effort if ok else None, "drone_path_length": 2.0}
+    rows = [row("a", 0, True, 1.0, 10.0), row("a", 1, False, 20.0, None),
+            row("b", 0, True, 0.5, 8.0), row("b", 1, True, 0.1, 100.0)]
+    compared = summarize(rows, ["a", "b"]).split("## Planners compared")[1]
+    line = next(l for l in compared.splitlines() if l.startswith("| s | 1 | b | 2/2 |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[8] == "2.0x (1)"  # seed 1 is not compared: a did not solve it
+    assert cells[9] == "54" and cells[10] == "-20% (1)"

@@ -235,5 +235,15 @@ def test_a_shortcut_onto_the_goal_needs_its_static_hold():
     landed = rrt.connect(0, b, None)
     assert landed and np.array_equal(rrt.nodes[landed[-1]].pose, rrt.nodes[b].pose)
     rrt._truncate(size)
-    rrt.mech.static_hold = lambda state, previous=None: None  # a goal nothing can hold
+    rrt.mech.static_hold = lambda *args: None  # a goal nothing can hold
     assert rrt.connect(0, b, None) is None and len(rrt.nodes) == size
+
+
+def test_the_goal_hold_is_within_the_drone_jump():
+    """The last waypoint (the goal's static hold) is within max_drone_jump of the waypoint before:
+    on square_over_bump 1, seed 6, an unbounded hold moved a strained drone 1.12 m."""
+    r = api.plan("square_over_bump", "1", planner="default", seed=6)
+    assert r.success and check_plan(r.document) == []
+    pos = np.array([w["drone_positions"] for w in r.document["waypoints"]])
+    assert np.linalg.norm(pos[-1] - pos[-2], axis=1).max() <= PLANNERS["default"].max_drone_jump + 1e-9
+    assert r.document["stats"]["max_drone_jump"] <= PLANNERS["default"].max_drone_jump + 1e-9

@@ -321,3 +321,21 @@ def test_loose_drone_clears_a_vertical_face():
     assert np.linalg.norm(ds.positions[1] - hook) <= sc.drones[1].cable_length
     assert ds.positions[1][0] > hook[0] + 0.1 and ds.positions[1][1] > hook[1]  # out of the face, up
     assert np.allclose(ds.thrusts[1], [0.0, sc.drones[1].mass * sc.gravity])
+
+
+def test_static_hold_within_a_jump_of_the_drones(surface):
+    """With max_jump, the hold's drones stay within that distance of the previous ones: a hold
+    whose drones would jump is passed over for one that keeps them (loose cables stay put),
+    or there is none."""
+    sc, m = surface
+    st = m.state(sc.start)
+    free = m.static_hold(st)
+    assert free is not None and free[0][len(st.env):] == ("strained", "strained")
+    previous = free[2].positions + np.array([0.3, -0.2])  # every drone moved, still within cable reach
+    far = m.static_hold(st, previous)
+    assert np.linalg.norm(far[2].positions - previous, axis=1).max() > 0.3  # unbounded: a strained cable moves its drone
+    near = m.static_hold(st, previous, max_jump=0.3)
+    assert near is not None and np.linalg.norm(near[2].positions - previous, axis=1).max() <= 0.3
+    assert near[0] != far[0] and "loose" in near[0]  # a slack cable keeps its drone where it was
+    assert np.allclose(residual(st, near[1]), 0.0, atol=1e-9)
+    assert m.static_hold(st, previous + np.array([0.0, 5.0]), max_jump=0.3) is None  # out of cable reach

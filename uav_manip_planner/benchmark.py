@@ -116,10 +116,11 @@ def summarize(rows: List[dict], planners: List[str]) -> str:
             "Median and 90th percentile of planning time over successful runs; QP solves per run and microseconds",
             "per QP over all runs; effort (integral of thrust norm along the path) and drone path length over",
             "successful runs. Speed-up: median over the seeds both planners solve of (time of the first planner /",
-            "time of this one), measured in the same benchmark run.", ""]
+            "time of this one), measured in the same benchmark run. Effort change: mean effort over the seeds both",
+            "solve against the first planner's mean over the same seeds.", ""]
     out.append("| scenario | variant | planner | successes | median time [s] | p90 time [s] | QP solves | us per QP | "
-               "speed-up | effort | drone path length [m] |")
-    out.append("|---|---|---|---|---|---|---|---|---|---|---|")
+               "speed-up | effort | effort change | drone path length [m] |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     base_p = planners[0]
     for k in keys:
         for p in planners:
@@ -129,15 +130,20 @@ def summarize(rows: List[dict], planners: List[str]) -> str:
             ok = [r for r in rs if r["success"]]
             qps = sum(r["qp_solves"] for r in rs)
             us = 1e6 * sum(r["qp_time_s"] for r in rs) / qps if qps else None
-            speed = "-"
+            speed = change = "-"
             if p != base_p:
                 base = {r["seed"]: r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == base_p}
-                ratios = [base[r["seed"]]["planning_time_s"] / r["planning_time_s"] for r in ok
-                          if r["seed"] in base and base[r["seed"]]["success"] and r["planning_time_s"] > 0]
+                both = [(base[r["seed"]], r) for r in ok if r["seed"] in base and base[r["seed"]]["success"]]
+                ratios = [b["planning_time_s"] / r["planning_time_s"] for b, r in both if r["planning_time_s"] > 0]
                 speed = f"{statistics.median(ratios):.1f}x ({len(ratios)})" if ratios else "-"
+                efforts = [(b["effort"], r["effort"]) for b, r in both
+                           if b.get("effort") is not None and r.get("effort") is not None]
+                if efforts and sum(b for b, _ in efforts) > 0:
+                    rel = sum(r for _, r in efforts) / sum(b for b, _ in efforts) - 1.0
+                    change = f"{100 * rel:+.0f}% ({len(efforts)})"
             out.append(f"| {k[0]} | {k[1]} | {p} | {len(ok)}/{len(rs)} | {_fmt(_pct(rs, 'planning_time_s', 50))} | "
                        f"{_fmt(_pct(rs, 'planning_time_s', 90))} | {_fmt(qps / len(rs), 4)} | {_fmt(us)} | {speed} | "
-                       f"{_fmt(_mean(ok, 'effort'))} | {_fmt(_mean(ok, 'drone_path_length'))} |")
+                       f"{_fmt(_mean(ok, 'effort'))} | {change} | {_fmt(_mean(ok, 'drone_path_length'))} |")
     return "\n".join(out) + "\n"
 
 

@@ -506,7 +506,7 @@ class ManifoldRRT(RRT):
             return []
         q = se2.integrate(st.q, v, dt)
         landed = self.check_validity(q)
-        if landed is None or self.mech.static_hold(landed, node.drones.positions) is None:
+        if landed is None or self.mech.static_hold(landed, node.drones.positions, self.opt.max_drone_jump) is None:
             return []
         length = self.twist_norm(v) * dt
         idx = self.add_node(Node(q, node.parent, node.modes, node.drones, node.forces,
@@ -574,8 +574,7 @@ class ManifoldRRT(RRT):
                                 for p, a in enumerate(options[k - 1])), default=(math.inf, None)))
             best.append(row)
         for c, (_, _, ds) in enumerate(options[-1]):
-            hold = self.mech.static_hold(hold_at_goal, ds.positions)
-            if hold is None or self._jump(ds.positions, hold[2].positions) > self.opt.max_drone_jump:
+            if self.mech.static_hold(hold_at_goal, ds.positions, self.opt.max_drone_jump) is None:
                 best[-1][c] = (math.inf, None)
         c = min(range(len(options[-1])), key=lambda i: best[-1][i][0])
         if best[-1][c][0] == math.inf:
@@ -637,8 +636,7 @@ class ManifoldRRT(RRT):
                 if after is not None:
                     ok = self._jump(self.nodes[after].drones.positions, landing) <= self.opt.max_drone_jump
                 else:  # the goal: its static hold must follow from the new drones
-                    hold = self.mech.static_hold(self.mech.state(target), landing)
-                    ok = hold is not None and self._jump(landing, hold[2].positions) <= self.opt.max_drone_jump
+                    ok = self.mech.static_hold(self.mech.state(target), landing, self.opt.max_drone_jump) is not None
             if ok:
                 return added
             self._truncate(size)

@@ -366,11 +366,12 @@ class Mechanics:
         """The report's validity modes: every environment contact fixed, every cable strained."""
         return ("fixed",) * len(state.env) + ("strained",) * len(state.att)
 
-    def static_hold(self, state: PoseState, previous: Optional[np.ndarray] = None):
+    def static_hold(self, state: PoseState, previous: Optional[np.ndarray] = None, max_jump: float = math.inf):
         """A motionless equilibrium at the state within the drone limits: (modes, lambda, DroneState) or None.
 
         Modes tried: every environment contact fixed and every cable strained
         first, then every combination of fixed/separate and strained/loose.
+        With previous drone positions, no drone may be more than ``max_jump`` from its own.
         """
         first = self.static_modes(state)
         others = [m for m in enumerate_modes(len(state.env), len(state.att), ("fixed", "separate")) if m != first]
@@ -379,7 +380,8 @@ class Mechanics:
             if lam is None:
                 continue
             ds = self.drones(state, modes, lam, previous)
-            if ds.valid:
+            if ds.valid and (previous is None or max_jump == math.inf or
+                             np.linalg.norm(ds.positions - previous, axis=1).max() <= max_jump):
                 return modes, lam, ds
         return None
 

@@ -72,7 +72,7 @@ def build_waypoints(mech: Mechanics, result: TreeResult) -> List[Dict[str, Any]]
             out.append(waypoint_dict(mech, st, child.modes, child.forces, child.drones, child.motion))
             previous = child.drones.positions
             continue
-        hold = mech.static_hold(st, previous)
+        hold = mech.static_hold(st, previous, result.max_drone_jump)
         if hold is None:
             raise RuntimeError(f"goal node {nodes[idx].pose.tolist()} has no static equilibrium within the limits")
         out.append(waypoint_dict(mech, st, *hold))

@@ -127,6 +127,7 @@ class TreeResult:
     goal: np.ndarray
     goal_radius: float
     start: np.ndarray
+    max_drone_jump: float = math.inf  # the goal's static hold is within this of the last drones
 
 
 ProgressFn = Callable[[int, int, float], None]
@@ -260,7 +261,7 @@ class RRT:
         """A goal node must be a valid last waypoint: held motionless within the drone limits."""
         node = self.nodes[idx]
         previous = node.drones.positions if node.drones is not None else None
-        return self.mech.static_hold(self.mech.state(node.pose), previous) is not None
+        return self.mech.static_hold(self.mech.state(node.pose), previous, self.opt.max_drone_jump) is not None
 
     def run(self, time_limit: Optional[float] = None, progress: Optional[ProgressFn] = None,
             should_stop: Optional[Callable[[], bool]] = None) -> TreeResult:
@@ -314,7 +315,7 @@ class RRT:
         st.qp_solves = solver.stats.solves - s0
         st.qp_seconds = solver.stats.seconds - sec0
         return TreeResult(self.nodes, path, bool(goals), reason, st, self.goal, self.goal_radius,
-                          self.start)
+                          self.start, self.opt.max_drone_jump)
 
     def improve_path(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
         """Post-processing of the found path (none in the report's planner)."""
