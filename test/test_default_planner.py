@@ -247,3 +247,24 @@ def test_the_goal_hold_is_within_the_drone_jump():
     pos = np.array([w["drone_positions"] for w in r.document["waypoints"]])
     assert np.linalg.norm(pos[-1] - pos[-2], axis=1).max() <= PLANNERS["default"].max_drone_jump + 1e-9
     assert r.document["stats"]["max_drone_jump"] <= PLANNERS["default"].max_drone_jump + 1e-9
+
+
+def test_tipping_sticks_where_it_can():
+    """square_with_single_drone 2: the square is tipped on a table corner that holds (fixed), not one
+    that slides, when that motion is nearly as good; friction that holds is within its cone and
+    the drone pulls less than with the sliding pivot."""
+    sticking = api.plan("square_with_single_drone", "2", planner="default", seed=0)
+    sliding = api.plan("square_with_single_drone", "2",
+                       options=api.planner_options("default", stick_preference=0.0), seed=0)
+    assert sticking.success and sliding.success and check_plan(sticking.document) == []
+    env = lambda w: [c["mode"] for c in w["contacts"] if c["type"] == "environment"]
+    first = env(sticking.document["waypoints"][0])
+    assert "fixed" in first and not any("slide" in m for m in first)
+    assert any("slide" in m for m in env(sliding.document["waypoints"][0]))
+    for w in sticking.document["waypoints"]:
+        for c in w["contacts"]:
+            if c["type"] == "environment" and c["mode"] == "fixed":  # inside the friction cone
+                f, n = np.asarray(c["force"]), np.asarray(c["normal"])
+                fn = f @ n
+                assert fn > 0 and np.linalg.norm(f - fn * n) <= c["mu"] * fn + 1e-9
+    assert sticking.document["stats"]["effort"] < 0.9 * sliding.document["stats"]["effort"]

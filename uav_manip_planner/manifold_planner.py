@@ -40,7 +40,10 @@
   (towards the goal) and none of them keeps an environment contact, the
   closest motion that does (a pivot, a slide) replaces the last of them
   (``contact_motion``): a square free to be lifted is still tipped on the
-  table (square_on_surface 2).
+  table (square_on_surface 2). Where that motion slides, a sticking one (a
+  fixed contact) at most 1 + ``stick_preference`` times as far from the
+  wanted motion is taken instead: the square is tipped on a corner that
+  holds, not one that slides, and the drones pull less.
 - Quasi-dynamic option (6.5, ``quasi_dynamic``). Where no static forces hold
   the object at a step, the forces whose unbalanced wrench moves it
   (M v_o / h = G lambda + F_e, ``quasi_dynamic_step``); that step lasts at
@@ -323,7 +326,7 @@ class ManifoldRRT(RRT):
         groups.sort(key=lambda g: g[0])
         limit = self.motions_to_try(q_rand)
         if self.opt.contact_motion and st.env:
-            self._keep_contact_motion(groups, limit)
+            self._keep_contact_motion(groups, limit, self.opt.stick_preference)
         prev_att, prev_drones = self._edge_state(near, len(st.att))
         extended = 0
         for _, v_o, kind, mode_list in groups:
@@ -345,16 +348,29 @@ class ManifoldRRT(RRT):
         return added
 
     @staticmethod
-    def _keep_contact_motion(groups: list, limit: int) -> None:
+    def _keep_contact_motion(groups: list, limit: int, stick_preference: float = 0.0) -> None:
         """Move the closest motion that keeps an environment contact (pivot, slide) into the first
-        ``limit`` when none of them does: a greedy extension then uses the world, not only the air."""
+        ``limit`` when none of them does: a greedy extension then uses the world, not only the air.
+        When that motion slides, the closest one that sticks instead (a fixed contact, none
+        sliding) is taken if it is at most (1 + stick_preference) times as far from the wanted
+        motion: friction that holds costs the drones less than friction that is overcome."""
+        def slides(e):
+            return any(m in ("right-slide", "left-slide") for m in e)
+
         def keeps(g):
             return any(any(m != "separate" for m in e) for e in g[3])
+
+        def sticks(g):
+            return any("fixed" in e and not slides(e) for e in g[3])
         if not groups or any(keeps(g) for g in groups[:limit]):
             return
         k = next((i for i, g in enumerate(groups) if keeps(g)), None)
-        if k is not None:
-            groups.insert(max(0, limit - 1), groups.pop(k))
+        if k is None:
+            return
+        if stick_preference > 0 and not sticks(groups[k]):
+            k = next((i for i in range(k + 1, len(groups)) if sticks(groups[i]) and
+                      groups[i][0] <= (1.0 + stick_preference) * groups[k][0]), k)
+        groups.insert(max(0, limit - 1), groups.pop(k))
 
     def extend_along(self, i_from: int, st: PoseState, env_modes: Tuple[str, ...], v_o, target,
                      kind: str, deadline=None, allow_duplicate: bool = False,

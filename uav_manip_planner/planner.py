@@ -70,6 +70,7 @@ class PlannerOptions:
     lighten: bool = False
     switch_cost: float = 0.0
     goal_w_r: Optional[float] = None
+    stick_preference: float = 0.0
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -86,7 +87,8 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               modes_per_extension=100, land_reach=4.0, goal_connect=6,
                               shortcut_tries=1, goal_motions=2, goal_first=True,
                               goal_extension=8.0, contact_motion=True, goal_cover_radius=0.15,
-                              contact_samples=1.0, lighten=True, switch_cost=2.0, goal_w_r=2.0),
+                              contact_samples=1.0, lighten=True, switch_cost=2.0, goal_w_r=2.0,
+                              stick_preference=0.5),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (manifold_planner.ManifoldRRT.quasi_dynamic_step).
