@@ -33,7 +33,6 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import se2
 from .contacts import Contact, ContactDetector, attachment_contacts
 from .memo import Memo
 from .qp import QPSolver
