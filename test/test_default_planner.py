@@ -201,15 +201,21 @@ def test_goal_connection_weighs_the_angle_by_goal_w_r():
         assert min((off_x, off_angle), key=rrt.goal_distance) is closer
 
 
-def test_extension_stops_before_its_cost_bound():
-    """A shortcut attempt (extend_along with max_cost) adds no node whose cost reaches the bound,
-    and up to the bound the same nodes as the unbounded extension."""
+def _slide_from_the_start():
+    """A default planner on square_on_surface 1 and the arguments of a slide from its root
+    towards the goal: (planner, state, environment modes, twist)."""
     from uav_manip_planner.planner import make_planner
     sc = api.load_scenario("square_on_surface", "1")
     rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
     st = rrt.mech.state(rrt.nodes[0].pose)
     env = ("right-slide", "right-slide")
-    v_o = rrt.mech.solve_velocity(st, env, rrt.steer(st.q, rrt.goal))
+    return rrt, st, env, rrt.mech.solve_velocity(st, env, rrt.steer(st.q, rrt.goal))
+
+
+def test_extension_stops_before_its_cost_bound():
+    """A shortcut attempt (extend_along with max_cost) adds no node whose cost reaches the bound,
+    and up to the bound the same nodes as the unbounded extension."""
+    rrt, st, env, v_o = _slide_from_the_start()
     free = rrt.extend_along(0, st, env, v_o, rrt.goal, "full")
     assert len(free) >= 4
     poses = [rrt.nodes[i].pose.copy() for i in free]
@@ -220,16 +226,10 @@ def test_extension_stops_before_its_cost_bound():
     assert all(np.array_equal(rrt.nodes[i].pose, p) for i, p in zip(bounded, poses))
 
 
-
 def test_a_shortcut_onto_the_goal_needs_its_static_hold():
     """A shortcut that lands on the path's last waypoint (no outgoing edge) is kept only when the
     goal's static hold follows from the new drones: the plan's last waypoint is that hold."""
-    from uav_manip_planner.planner import make_planner
-    sc = api.load_scenario("square_on_surface", "1")
-    rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
-    st = rrt.mech.state(rrt.nodes[0].pose)
-    env = ("right-slide", "right-slide")
-    v_o = rrt.mech.solve_velocity(st, env, rrt.steer(st.q, rrt.goal))
+    rrt, st, env, v_o = _slide_from_the_start()
     slide = rrt.extend_along(0, st, env, v_o, rrt.goal, "full")
     b, size = slide[2], len(rrt.nodes)
     landed = rrt.connect(0, b, None)
