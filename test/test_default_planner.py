@@ -268,3 +268,27 @@ def test_tipping_sticks_where_it_can():
                 fn = f @ n
                 assert fn > 0 and np.linalg.norm(f - fn * n) <= c["mu"] * fn + 1e-9
     assert sticking.document["stats"]["effort"] < 0.9 * sliding.document["stats"]["effort"]
+
+
+def test_a_creeping_slide_is_one_motion_with_the_pivot():
+    """Twists within stick_merge, one sticking (fixed contact) and one sliding, are one motion led
+    by the sticking mode, each mode with its own twist; other pairs stay apart."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_with_single_drone", "2")
+    rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    slide, stick = ("separate", "right-slide"), ("separate", "fixed")
+    v_slide = np.array([0.1, 0.05, -0.3])
+    v_stick = v_slide + np.array([1e-3, 0.0, 0.0])  # the creeping contact's speed
+    groups = [[0.30, v_slide, "full", [slide], {slide: v_slide}]]
+    g, lead = rrt._creeping(groups, v_stick, stick, 0.31)
+    assert g is groups[0] and lead and np.array_equal(g[1], v_stick) and g[0] == 0.31
+    g[3].insert(0, stick)
+    g[4][stick] = v_stick
+    g2, lead2 = rrt._creeping(groups, v_slide + 5e-4, ("right-slide", "separate"), 0.3)
+    assert g2 is groups[0] and not lead2  # a slide joins the sticking motion, behind it
+    assert rrt._creeping(groups, v_slide + 0.1, stick, 0.3)[0] is None  # another motion
+    lone = [[0.30, v_slide, "full", [slide], {slide: v_slide}]]
+    assert rrt._creeping(lone, v_stick, ("left-slide", "separate"), 0.3)[0] is None  # two slides
+    # planned, the sticking mode's waypoints carry its own motion: every plan passes the contract
+    r = api.plan("square_over_bump", "1", planner="default", seed=1)
+    assert r.success and check_plan(r.document) == []

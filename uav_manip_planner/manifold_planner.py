@@ -43,7 +43,10 @@
   table (square_on_surface 2). Where that motion slides, a sticking one (a
   fixed contact) at most 1 + ``stick_preference`` times as far from the
   wanted motion is taken instead: the square is tipped on a corner that
-  holds, not one that slides, and the drones pull less.
+  holds, not one that slides, and the drones pull less. Likewise a slide
+  whose twist is within ``stick_merge`` of a sticking motion's (a contact
+  creeping at about the velocity margin) is one motion with it, led by the
+  sticking mode.
 - Quasi-dynamic option (6.5, ``quasi_dynamic``). Where no static forces hold
   the object at a step, the forces whose unbalanced wrench moves it
   (M v_o / h = G lambda + F_e, ``quasi_dynamic_step``); that step lasts at
@@ -308,7 +311,8 @@ class ManifoldRRT(RRT):
         st = self.mech.state(near.pose)
         added: List[int] = []
         steers = ["full", "translation"] if self.opt.translation_steer else ["full"]
-        groups: List[list] = []  # [distance to the wanted motion, v_o, steer kind, [env modes]]
+        # [distance to the wanted motion, v_o, steer kind, [env modes], {env modes: their own v_o}]
+        groups: List[list] = []
         for kind in steers:
             v_d = self.steer(near.pose, q_rand, kind)
             if abs(v_d).max() < self.opt.velocity_threshold:
@@ -318,10 +322,14 @@ class ManifoldRRT(RRT):
                 if v_o is None or abs(v_o).max() < self.opt.velocity_threshold:
                     continue
                 same = next((g for g in groups if abs(v_o - g[1]).max() < _MERGE_TWIST), None)
-                if same is not None:
-                    same[3].append(env_modes)  # the same motion; its forces may differ
+                lead = False
+                if same is None and self.opt.stick_merge > 0:
+                    same, lead = self._creeping(groups, v_o, env_modes, self.twist_norm(v_o - v_d))
+                if same is not None:  # the same motion; its forces may differ
+                    same[3].insert(0, env_modes) if lead else same[3].append(env_modes)
+                    same[4][env_modes] = v_o
                 else:
-                    groups.append([self.twist_norm(v_o - v_d), v_o, kind, [env_modes]])
+                    groups.append([self.twist_norm(v_o - v_d), v_o, kind, [env_modes], {env_modes: v_o}])
         # the motions closest to the wanted one first; at most modes_per_extension of them
         groups.sort(key=lambda g: g[0])
         limit = self.motions_to_try(q_rand)
@@ -329,14 +337,14 @@ class ManifoldRRT(RRT):
             self._keep_contact_motion(groups, limit, self.opt.stick_preference)
         prev_att, prev_drones = self._edge_state(near, len(st.att))
         extended = 0
-        for _, v_o, kind, mode_list in groups:
+        for _, _, kind, mode_list, twists in groups:
             if extended >= limit or (deadline is not None and deadline()):
                 break
             for env_modes in mode_list:
                 first = self.forces_for(st, env_modes, prev_att, prev_drones, allow_jump=True)
                 if first is None and not self.opt.quasi_dynamic:
                     continue
-                new = self.extend_along(i_near, st, env_modes, v_o, q_rand, kind, deadline,
+                new = self.extend_along(i_near, st, env_modes, twists[env_modes], q_rand, kind, deadline,
                                         first=first)
                 added += new
                 extended += bool(new)
@@ -347,6 +355,20 @@ class ManifoldRRT(RRT):
             self._fails[i_near] = 0
         return added
 
+    def _creeping(self, groups: list, v_o, env_modes, distance: float) -> Tuple[Optional[list], bool]:
+        """(the motion that a new one is the same as but for a contact that slides at about the
+        velocity margin, whether the new one leads it): twists within ``stick_merge``, one
+        sticking (a fixed contact, none sliding), the other sliding; (None, False) when there is
+        none. A sticking newcomer leads, and its twist becomes the motion's: a contact that
+        creeps costs the drones the friction, one that holds does not."""
+        g = next((g for g in groups if abs(v_o - g[1]).max() < self.opt.stick_merge), None)
+        if g is not None and _sticks(env_modes) and all(_slides(e) for e in g[3]):
+            g[0], g[1] = distance, v_o
+            return g, True
+        if g is not None and _slides(env_modes) and any(_sticks(e) for e in g[3]):
+            return g, False
+        return None, False
+
     @staticmethod
     def _keep_contact_motion(groups: list, limit: int, stick_preference: float = 0.0) -> None:
         """Move the closest motion that keeps an environment contact (pivot, slide) into the first
@@ -354,14 +376,11 @@ class ManifoldRRT(RRT):
         When that motion slides, the closest one that sticks instead (a fixed contact, none
         sliding) is taken if it is at most (1 + stick_preference) times as far from the wanted
         motion: friction that holds costs the drones less than friction that is overcome."""
-        def slides(e):
-            return any(m in ("right-slide", "left-slide") for m in e)
-
         def keeps(g):
             return any(any(m != "separate" for m in e) for e in g[3])
 
         def sticks(g):
-            return any("fixed" in e and not slides(e) for e in g[3])
+            return any(_sticks(e) for e in g[3])
         if not groups or any(keeps(g) for g in groups[:limit]):
             return
         k = next((i for i, g in enumerate(groups) if keeps(g)), None)
@@ -684,6 +703,16 @@ class ManifoldRRT(RRT):
 def _thrust(thrusts: np.ndarray) -> float:
     """Sum of the drones' thrust norms at one waypoint."""
     return float(np.sum(np.linalg.norm(thrusts, axis=1)))
+
+
+def _slides(env_modes: Sequence[str]) -> bool:
+    """Some environment contact slides."""
+    return any(m in ("right-slide", "left-slide") for m in env_modes)
+
+
+def _sticks(env_modes: Sequence[str]) -> bool:
+    """Some environment contact is fixed and none slides."""
+    return "fixed" in env_modes and not _slides(env_modes)
 
 
 def _distinct_points(st: PoseState, modes: Sequence[str], which: str) -> bool:
