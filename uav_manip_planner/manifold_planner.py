@@ -326,7 +326,7 @@ class ManifoldRRT(RRT):
                 if same is None and self.opt.stick_merge > 0:
                     same, lead = self._creeping(groups, v_o, env_modes, self.twist_norm(v_o - v_d))
                 if same is not None:  # the same motion; its forces may differ
-                    same[3].insert(0, env_modes) if lead else same[3].append(env_modes)
+                    same[3].insert(0 if lead else len(same[3]), env_modes)
                     same[4][env_modes] = v_o
                 else:
                     groups.append([self.twist_norm(v_o - v_d), v_o, kind, [env_modes], {env_modes: v_o}])
