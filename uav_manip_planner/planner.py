@@ -86,7 +86,7 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               max_extension=1.0, max_drone_jump=1.0, translation_steer=True,
                               effort_weight=1.0, shortcut=True, refine_iterations=0, dead_after=3,
                               modes_per_extension=100, land_reach=4.0, goal_connect=6,
-                              shortcut_tries=1, goal_motions=2, goal_first=True,
+                              shortcut_tries=2, goal_motions=2, goal_first=True,
                               goal_extension=8.0, contact_motion=True, goal_cover_radius=0.15,
                               contact_samples=1.0, lighten=True, switch_cost=2.0, goal_w_r=2.0,
                               stick_preference=0.5, stick_merge=2e-3),
