@@ -196,16 +196,11 @@ class ManifoldRRT(RRT):
             ds = self.mech.drones(st, modes, lam, previous_drones)
             if not ds.valid:
                 continue
-            if previous_drones is not None and self._jump(previous_drones, ds.positions) > self.opt.max_drone_jump:
+            if previous_drones is not None and mc.drone_jump(previous_drones, ds.positions) > self.opt.max_drone_jump:
                 jumping = jumping or (modes, lam, ds, True)
                 continue
             return modes, lam, ds, False
         return jumping if allow_jump else None
-
-    @staticmethod
-    def _jump(a: np.ndarray, b: np.ndarray) -> float:
-        d = np.asarray(a) - np.asarray(b)
-        return float(np.sqrt((d * d).sum(axis=1)).max())
 
     def transfer(self, i_node: int, st: PoseState, target) -> Optional[List[int]]:
         """Smooth drone motion (6.4) while the object rests: waypoints at node i_node's pose that move
@@ -236,7 +231,7 @@ class ManifoldRRT(RRT):
         if lam_a is None:
             return None
         ds_a = self.mech.drones(st, hold_a, lam_a, prev)
-        if not ds_a.valid or self._jump(prev, ds_a.positions) > self.opt.max_drone_jump:
+        if not ds_a.valid or mc.drone_jump(prev, ds_a.positions) > self.opt.max_drone_jump:
             return None
         added: List[int] = []
 
@@ -254,7 +249,7 @@ class ManifoldRRT(RRT):
         for j in range(n_att):
             if prev_att[j] == "loose" and modes_b[n_env + j] == "strained":
                 goal_pos[j] = ds_b.positions[j]
-        n1 = int(math.ceil(self._jump(ds_a.positions, goal_pos) / self.opt.max_drone_jump))
+        n1 = int(math.ceil(mc.drone_jump(ds_a.positions, goal_pos) / self.opt.max_drone_jump))
         last = ds_a
         for k in range(1, n1 + 1):
             pos = ds_a.positions + (goal_pos - ds_a.positions) * (k / n1)
@@ -268,7 +263,7 @@ class ManifoldRRT(RRT):
         hold_b = env + tuple("strained" if "strained" in (prev_att[j], modes_b[n_env + j]) else "loose"
                              for j in range(n_att))
         s = 0.0
-        while self._jump(last.positions, ds_b.positions) > self.opt.max_drone_jump:
+        while mc.drone_jump(last.positions, ds_b.positions) > self.opt.max_drone_jump:
             if len(added) > 60:
                 undo()
                 return None
@@ -276,7 +271,7 @@ class ManifoldRRT(RRT):
             for _ in range(30):
                 lam = (1.0 - hi) * lam_a + hi * lam_b
                 ds = self.mech.drones(st, hold_b, lam, last.positions)
-                if ds.valid and self._jump(last.positions, ds.positions) <= self.opt.max_drone_jump:
+                if ds.valid and mc.drone_jump(last.positions, ds.positions) <= self.opt.max_drone_jump:
                     break
                 hi = s + 0.5 * (hi - s)
             else:
@@ -365,7 +360,7 @@ class ManifoldRRT(RRT):
         if g is not None and _sticks(env_modes) and all(_slides(e) for e in g[3]):
             g[0], g[1] = distance, v_o
             return g, True
-        if g is not None and _slides(env_modes) and any(_sticks(e) for e in g[3]):
+        if g is not None and _slides(env_modes) and _any_sticks(g[3]):
             return g, False
         return None, False
 
@@ -379,15 +374,13 @@ class ManifoldRRT(RRT):
         def keeps(g):
             return any(any(m != "separate" for m in e) for e in g[3])
 
-        def sticks(g):
-            return any(_sticks(e) for e in g[3])
         if not groups or any(keeps(g) for g in groups[:limit]):
             return
         k = next((i for i, g in enumerate(groups) if keeps(g)), None)
         if k is None:
             return
-        if stick_preference > 0 and not sticks(groups[k]):
-            k = next((i for i in range(k + 1, len(groups)) if sticks(groups[i]) and
+        if stick_preference > 0 and not _any_sticks(groups[k][3]):
+            k = next((i for i in range(k + 1, len(groups)) if _any_sticks(groups[i][3]) and
                       groups[i][0] <= (1.0 + stick_preference) * groups[k][0]), k)
         groups.insert(max(0, limit - 1), groups.pop(k))
 
@@ -497,7 +490,7 @@ class ManifoldRRT(RRT):
                 continue
             ds = self.mech.drones(st, modes, sol[1], previous_drones)
             if not ds.valid or (previous_drones is not None and
-                                self._jump(previous_drones, ds.positions) > self.opt.max_drone_jump):
+                                mc.drone_jump(previous_drones, ds.positions) > self.opt.max_drone_jump):
                 continue
             return (modes, sol[1], ds, False), (sol[0], h)
         return None, None
@@ -594,7 +587,7 @@ class ManifoldRRT(RRT):
         def step_cost(a, b) -> float:
             """Cost of choice b after choice a; inf when the drones jump too far."""
             (ma, _, da), (mb, _, db) = a, b
-            if da is not None and self._jump(da.positions, db.positions) > self.opt.max_drone_jump:
+            if da is not None and mc.drone_jump(da.positions, db.positions) > self.opt.max_drone_jump:
                 return math.inf
             switches = 0 if ma is None else sum(x != y for x, y in zip(ma[-n_att:], mb[-n_att:]))
             return self.opt.switch_cost * switches
@@ -669,7 +662,7 @@ class ManifoldRRT(RRT):
             if ok:
                 landing = self.nodes[added[-1]].drones.positions
                 if after is not None:
-                    ok = self._jump(self.nodes[after].drones.positions, landing) <= self.opt.max_drone_jump
+                    ok = mc.drone_jump(self.nodes[after].drones.positions, landing) <= self.opt.max_drone_jump
                 else:  # the goal: its static hold must follow from the new drones
                     ok = self.mech.static_hold(self.mech.state(target), landing, self.opt.max_drone_jump) is not None
             if ok:
@@ -713,6 +706,11 @@ def _slides(env_modes: Sequence[str]) -> bool:
 def _sticks(env_modes: Sequence[str]) -> bool:
     """Some environment contact is fixed and none slides."""
     return "fixed" in env_modes and not _slides(env_modes)
+
+
+def _any_sticks(mode_list) -> bool:
+    """Some of a motion's environment modes stick (:func:`_sticks`)."""
+    return any(_sticks(e) for e in mode_list)
 
 
 def _distinct_points(st: PoseState, modes: Sequence[str], which: str) -> bool:

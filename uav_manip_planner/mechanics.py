@@ -380,15 +380,16 @@ class Mechanics:
                 continue
             ds = self.drones(state, modes, lam, previous)
             if ds.valid and (previous is None or max_jump == math.inf or
-                             np.linalg.norm(ds.positions - previous, axis=1).max() <= max_jump):
+                             drone_jump(previous, ds.positions) <= max_jump):
                 return modes, lam, ds
         return None
 
-    def world_forces(self, state: PoseState, lam: np.ndarray) -> np.ndarray:
-        """Each contact's force on the object in the world frame, (n, 2)."""
+    def world_forces(self, state: PoseState, lam: np.ndarray, first: int = 0) -> np.ndarray:
+        """The force on the object in the world frame of each contact from index ``first`` on
+        (environment contacts, then cables), (n - first, 2)."""
         r = rotation(state.q[2])
         return np.array([r @ contact_rotation(c.normal) @ lam[2 * i:2 * i + 2]
-                         for i, c in enumerate(state.contacts)]).reshape(-1, 2)
+                         for i, c in enumerate(state.contacts) if i >= first]).reshape(-1, 2)
 
     def object_polygons_world(self, q) -> List[np.ndarray]:
         r = rotation(q[2])
@@ -401,8 +402,7 @@ class Mechanics:
         q = state.q
         r = rotation(q[2])
         n_env = len(state.env)
-        forces = np.array([r @ contact_rotation(c.normal) @ lam[2 * (n_env + j):2 * (n_env + j) + 2]
-                           for j, c in enumerate(state.att)]).reshape(-1, 2)
+        forces = self.world_forces(state, lam, n_env)
         positions = np.zeros((len(sc.drones), 2))
         thrusts = np.zeros((len(sc.drones), 2))
         reason = None
@@ -459,6 +459,12 @@ class Mechanics:
         if not self._position_free(pos, q):
             return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object"
         return None
+
+
+def drone_jump(a, b) -> float:
+    """The largest distance a drone moves between two sets of drone positions, (N, 2) each."""
+    d = np.asarray(a) - np.asarray(b)
+    return float(np.sqrt((d * d).sum(axis=1)).max())
 
 
 def tilt_of(thrust) -> float:
