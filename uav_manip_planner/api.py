@@ -9,7 +9,7 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import plan_io
-from .mechanics import Mechanics
+from .mechanics import Mechanics, total_thrust
 from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner
 from .qp import QPSolver
 from .scenario import Scenario, ScenarioError, list_variants, load_scenario
@@ -110,7 +110,7 @@ def path_metrics(waypoints: List[dict], scenario: Scenario) -> dict:
     effort = length = jump = 0.0
     for a, b in zip(waypoints, waypoints[1:]):
         ds = se2.distance(a["object_pose"], b["object_pose"])
-        effort += ds * float(np.sum(np.linalg.norm(np.asarray(a["thrusts"]), axis=1)))
+        effort += ds * total_thrust(a["thrusts"])
         steps = np.linalg.norm(np.asarray(b["drone_positions"]) - np.asarray(a["drone_positions"]), axis=1)
         length += float(steps.sum())
         jump = max(jump, float(steps.max()))

@@ -111,7 +111,7 @@ class ManifoldRRT(RRT):
 
     def edge_cost(self, length: float, thrusts: np.ndarray) -> float:
         """(6.3): motion length weighted by the drones' effort."""
-        effort = _thrust(thrusts) / self._weight
+        effort = mc.total_thrust(thrusts) / self._weight
         return length * (1.0 + self.opt.effort_weight * effort)
 
     def sample(self) -> np.ndarray:
@@ -580,7 +580,7 @@ class ManifoldRRT(RRT):
                 if lam is None:
                     continue
                 ds = self.mech.drones(st, env + att, lam, prev)
-                if ds.valid and _thrust(ds.thrusts) < _thrust(node.drones.thrusts) - 1e-9:
+                if ds.valid and mc.total_thrust(ds.thrusts) < mc.total_thrust(node.drones.thrusts) - 1e-9:
                     options[k].append((env + att, lam, ds))
         hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
 
@@ -597,7 +597,7 @@ class ManifoldRRT(RRT):
         for k in range(1, n):
             row = []
             for b in options[k]:
-                own = length[k] * _thrust(b[2].thrusts)
+                own = length[k] * mc.total_thrust(b[2].thrusts)
                 row.append(min(((best[k - 1][p][0] + step_cost(a, b) + own, p)
                                 for p, a in enumerate(options[k - 1])), default=(math.inf, None)))
             best.append(row)
@@ -691,11 +691,6 @@ class ManifoldRRT(RRT):
             u = stack.pop()
             self.nodes[u].cost += delta
             stack.extend(children.get(u, []))
-
-
-def _thrust(thrusts: np.ndarray) -> float:
-    """Sum of the drones' thrust norms at one waypoint."""
-    return float(np.sum(np.linalg.norm(thrusts, axis=1)))
 
 
 def _slides(env_modes: Sequence[str]) -> bool:

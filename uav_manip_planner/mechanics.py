@@ -461,6 +461,11 @@ class Mechanics:
         return None
 
 
+def total_thrust(thrusts) -> float:
+    """Sum of the drones' thrust norms at one waypoint, (N, 2) thrusts."""
+    return float(np.sum(np.linalg.norm(np.asarray(thrusts), axis=1)))
+
+
 def drone_jump(a, b) -> float:
     """The largest distance a drone moves between two sets of drone positions, (N, 2) each."""
     d = np.asarray(a) - np.asarray(b)
