@@ -5,9 +5,9 @@ import pytest
 from uav_manip_planner import api, se2
 from uav_manip_planner.check import check_plan
 from uav_manip_planner.contacts import Contact
-from uav_manip_planner.manifold_planner import _carry_modes, _same_contact
+from uav_manip_planner.manifold_planner import _carry_modes, _coarse_to_fine, _same_contact
 from uav_manip_planner.mechanics import Mechanics, PoseState
-from uav_manip_planner.planner import PLANNERS
+from uav_manip_planner.planner import PLANNERS, Node
 
 from conftest import planned
 
@@ -292,3 +292,31 @@ def test_a_creeping_slide_is_one_motion_with_the_pivot():
     # planned, the sticking mode's waypoints carry its own motion: every plan passes the contract
     r = api.plan("square_over_bump", "1", planner="default", seed=1)
     assert r.success and check_plan(r.document) == []
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 8, 13, 60])
+def test_coarse_to_fine_probes_every_interior_point_once(k):
+    order = _coarse_to_fine(k)
+    assert sorted(order) == list(range(1, k))
+    if k > 3:  # the last first, then the middle
+        assert order[0] == k - 1 and order[1] == (k + 1) // 2
+
+
+def test_a_shortcut_through_the_hill_is_refused_before_it_is_flown():
+    """The shortcut pass's geometric check: from the start of square_over_hill 1 the straight
+    motion along the ground to the far side passes through the hill (refused: connect adds no
+    node and the extension along it cannot land there either), the one up into the air is free."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_over_hill", "1")
+    rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    st = rrt.mech.state(rrt.nodes[0].pose)
+    far = np.array([5.0, 0.5, 0.0])
+    up = np.array([0.5, 2.5, 0.0])
+    assert not rrt._straight_free(st, rrt.steer(st.q, far))
+    assert rrt._straight_free(st, rrt.steer(st.q, up))
+    rrt.add_node(Node(far, 0, None, None, None, 1.0))
+    assert rrt.connect(0, 1, None) is None and len(rrt.nodes) == 2
+    env = ("right-slide", "right-slide")
+    slide = rrt.extend_along(0, st, env, rrt.mech.solve_velocity(st, env, rrt.steer(st.q, far)), far, "full")
+    assert slide and se2.distance(rrt.nodes[slide[-1]].pose, far) > 0.5
+    assert rrt.nodes[slide[-1]].pose[0] < 2.6  # stopped at the hill's foot

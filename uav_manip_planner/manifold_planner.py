@@ -502,9 +502,7 @@ class ManifoldRRT(RRT):
         def probe(t: float):
             q = se2.integrate(st.q, v, t)
             cs = self.mech.detector.detect(q)
-            new = any(c.depth >= -_TOUCH and not any(_same_contact(o, st.q, c, q) for o in st.env)
-                      for c in cs.contacts)
-            return new, cs.max_depth
+            return _touches_new(st, q, cs), cs.max_depth
         k = max(1, int(math.ceil(self.twist_norm(v) * dt_max / self.opt.collision_substep)))
         lo = 0.0
         for i in range(1, k + 1):
@@ -651,13 +649,26 @@ class ManifoldRRT(RRT):
         target = self.nodes[b].pose
         st = self.mech.state(self.nodes[a].pose)
         v_d = self.steer(st.q, target)
+        prev_att, prev_drones = self._edge_state(self.nodes[a], len(st.att))
+        free = False  # the motion's geometry checked
         for env_modes in self.env_mode_list(st):
             v_o = self.mech.solve_velocity(st, env_modes, v_d)
             if v_o is None or self.twist_norm(v_o - v_d) > 1e-9:
                 continue  # b is not straight along this mode's manifold
+            first = self.forces_for(st, env_modes, prev_att, prev_drones)
+            if not self.opt.quasi_dynamic:
+                if first is None:
+                    continue  # not even the first step can be held
+                q1 = se2.integrate(st.q, v_o, min(self.opt.vb_time, self.opt.step / self.twist_norm(v_o)))
+                if self.check_validity(q1) is None:
+                    return None  # the same first pose for every mode, and no equilibrium there
+            if not free:
+                free = self._straight_free(st, v_d)
+                if not free:
+                    return None  # the same motion for every mode: it touches or overlaps on the way
             size = len(self.nodes)
             added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True,
-                                      max_cost=max_cost)
+                                      first=first, max_cost=max_cost)
             ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
             if ok:
                 landing = self.nodes[added[-1]].drones.positions
@@ -669,6 +680,21 @@ class ManifoldRRT(RRT):
                 return added
             self._truncate(size)
         return None
+
+    def _straight_free(self, st: PoseState, v) -> bool:
+        """Whether the motion st.q exp(t v), 0 < t < vb_time, probed every ``collision_substep``
+        in the order of _coarse_to_fine, stays in the bounds, within max_penetration and touches
+        no contact that st does not have. A motion that fails this cannot land on its end: the
+        extension would stop at the overlap or the contact event."""
+        k = int(math.ceil(self.twist_norm(v) * self.opt.vb_time / self.opt.collision_substep))
+        for i in _coarse_to_fine(k):
+            q = se2.integrate(st.q, v, self.opt.vb_time * i / k)
+            if not self.in_bounds(q):
+                return False
+            cs = self.mech.detector.detect(q)
+            if cs.max_depth > self.sc.max_penetration or _touches_new(st, q, cs):
+                return False
+        return True
 
     def _splice(self, added: List[int], b: int) -> List[int]:
         """Replace the new end node (same pose as b) by b itself, re-parented onto the new stretch."""
@@ -691,6 +717,26 @@ class ManifoldRRT(RRT):
             u = stack.pop()
             self.nodes[u].cost += delta
             stack.extend(children.get(u, []))
+
+
+def _coarse_to_fine(k: int) -> List[int]:
+    """1 .. k-1, the last first (a shortcut onto a resting pose touches down just before it), then
+    by halving: k/2, then k/4 and 3k/4, and so on."""
+    order, seen, step = ([k - 1], {k - 1}, k) if k > 1 else ([], set(), k)
+    while step > 1:
+        step = (step + 1) // 2
+        for i in range(step, k, step):
+            if i not in seen:
+                seen.add(i)
+                order.append(i)
+    return order
+
+
+def _touches_new(st: PoseState, q, cs) -> bool:
+    """Whether the contact set cs at pose q touches (gap below _TOUCH) a contact that state st
+    does not have: a contact event of a motion from st."""
+    return any(c.depth >= -_TOUCH and not any(_same_contact(o, st.q, c, q) for o in st.env)
+               for c in cs.contacts)
 
 
 def _slides(env_modes: Sequence[str]) -> bool:
