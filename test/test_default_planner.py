@@ -29,12 +29,14 @@ def test_default_plans_are_valid_and_smooth(scenario, variant):
 
 def test_single_drone_carried_level_then_tipped():
     """Variant 5: the report's planner never leaves the start; the default planner carries the
-    square level to the table (the only angle one cable holds in the air), then tips it."""
+    square level to the table (the only angle one cable holds in the air; level to round-off: a
+    landing pose of the tree can be 1e-8 rad off), then tips it."""
     r = planned("square_with_single_drone", "5", "default")
     assert r.success and check_plan(r.document) == []
     airborne = [w for w in r.document["waypoints"]
                 if all(c["mode"] == "separate" for c in w["contacts"] if c["type"] == "environment")]
-    assert airborne and all(abs(w["object_pose"][2]) < 1e-9 for w in airborne)
+    assert airborne and all(abs(w["object_pose"][2]) < 1e-6 for w in airborne)
+    assert any(abs(w["object_pose"][2]) > 1.5 for w in r.document["waypoints"])  # tipped
 
 
 def test_sliding_instead_of_lifting_on_the_rugged_surface():
@@ -320,3 +322,18 @@ def test_a_shortcut_through_the_hill_is_refused_before_it_is_flown():
     slide = rrt.extend_along(0, st, env, rrt.mech.solve_velocity(st, env, rrt.steer(st.q, far)), far, "full")
     assert slide and se2.distance(rrt.nodes[slide[-1]].pose, far) > 0.5
     assert rrt.nodes[slide[-1]].pose[0] < 2.6  # stopped at the hill's foot
+
+
+def test_waypoints_are_a_translation_step_apart_where_the_object_does_not_turn():
+    """square_with_single_drone 3 tips the square (turning waypoints at most ``step`` apart) and drags it
+    (translations at most ``translation_step`` apart, longer than ``step``); the plan is valid."""
+    opt = PLANNERS["default"]
+    assert opt.translation_step > opt.step
+    r = api.plan("square_with_single_drone", "3", planner="default", seed=0)
+    assert r.success and check_plan(r.document) == []
+    poses = [np.array(w["object_pose"]) for w in r.document["waypoints"]]
+    turns, moves = [], []
+    for a, b in zip(poses, poses[1:]):
+        (turns if abs(b[2] - a[2]) > 1e-9 else moves).append(se2.distance(a, b, opt.w_r))
+    assert turns and max(turns) <= opt.step + 1e-9
+    assert moves and max(moves) <= opt.translation_step + 1e-9 and max(moves) > opt.step + 1e-6

@@ -8,8 +8,9 @@
   lost), a limit is hit (forces, drones, overlap, drone jump), the sample is
   reached, or ``max_extension`` (towards the goal: ``goal_extension``) has
   been travelled. Every step adds a node
-  (waypoints ``step`` apart in the metric (3.9)) and every step's motion is
-  checked for overlap at ``collision_substep`` intervals.
+  (waypoints ``step`` apart in the metric (3.9), ``translation_step`` apart
+  where the object does not turn) and every step's motion is checked for
+  overlap at ``collision_substep`` intervals.
 - Only feasible modes, few QPs. The velocity problem (3.25) depends only on
   the environment modes, so it is solved once per environment mode (not per
   attachment combination); an infeasible or zero velocity skips that mode's
@@ -427,7 +428,7 @@ class ManifoldRRT(RRT):
                 prev_drones = self.nodes[parent].drones.positions
             modes, lam, ds, _ = chosen
             length = self.twist_norm(v_o)
-            dt = min(self.opt.vb_time if motion is None else motion[1], self.opt.step / length)
+            dt = min(self.opt.vb_time if motion is None else motion[1], self._step_time(v_o))
             event, clear = self._scan(st, v_o, dt)
             if not clear:
                 break
@@ -462,6 +463,15 @@ class ManifoldRRT(RRT):
                 break  # the contact set changed
             st = new_state
         return added
+
+    def _step_time(self, v) -> float:
+        """The time of one waypoint step along twist v: ``step`` of the metric (3.9), or
+        ``translation_step`` where v does not turn the object (|omega| below 1e-6 rad per
+        vb_time: the velocity problem's round-off)."""
+        length = self.twist_norm(v)
+        if self.opt.translation_step > 0 and abs(v[2]) < 1e-6:
+            return self.opt.translation_step / length
+        return self.opt.step / length
 
     def _covered(self, q, size: int, skip: int) -> bool:
         """Whether one of the first ``size`` nodes, other than ``skip``, is within goal_cover_radius
@@ -659,7 +669,7 @@ class ManifoldRRT(RRT):
             if not self.opt.quasi_dynamic:
                 if first is None:
                     continue  # not even the first step can be held
-                q1 = se2.integrate(st.q, v_o, min(self.opt.vb_time, self.opt.step / self.twist_norm(v_o)))
+                q1 = se2.integrate(st.q, v_o, min(self.opt.vb_time, self._step_time(v_o)))
                 if self.check_validity(q1) is None:
                     return None  # the same first pose for every mode, and no equilibrium there
             if not free:
