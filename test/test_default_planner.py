@@ -337,3 +337,37 @@ def test_waypoints_are_a_translation_step_apart_where_the_object_does_not_turn()
         (turns if abs(b[2] - a[2]) > 1e-9 else moves).append(se2.distance(a, b, opt.w_r))
     assert turns and max(turns) <= opt.step + 1e-9
     assert moves and max(moves) <= opt.translation_step + 1e-9 and max(moves) > opt.step + 1e-6
+
+
+def test_a_node_near_a_cheaper_one_is_not_added():
+    """merge_radius: a new node within it of a node that costs no more is refused (the tree is
+    there already, as cheaply); a cheaper one, or one farther away, is added."""
+    rrt, st, env, v_o = _slide_from_the_start()
+    radius = rrt.opt.merge_radius
+    assert radius > 0
+    slide = rrt.extend_along(0, st, env, v_o, rrt.goal, "full")
+    n = rrt.nodes[slide[0]]
+    near = n.pose + np.array([0.5 * radius, 0.0, 0.0])
+    size = len(rrt.nodes)
+    assert rrt.add_node(Node(near, 0, n.modes, n.drones, n.forces, n.cost + 0.01)) is None
+    assert len(rrt.nodes) == size
+    assert rrt.add_node(Node(near, 0, n.modes, n.drones, n.forces, n.cost - 0.01)) == size
+    far = n.pose + np.array([0.0, 2.0 * radius, 0.0])
+    assert rrt.add_node(Node(far, 0, n.modes, n.drones, n.forces, n.cost + 0.01)) == size + 1
+
+
+@pytest.mark.parametrize("seed", [0, 3, 7])
+def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
+    """square_over_bump 1: without merge_radius these seeds' paths pivoted the square up and back
+    down on the bump's edge (a pose visited twice, 1e-3 apart); no waypoint now comes back within
+    0.01 of an earlier one but its neighbour."""
+    r = api.plan("square_over_bump", "1", planner="default", seed=seed)
+    assert r.success and check_plan(r.document) == []
+    poses = [np.array(w["object_pose"]) for w in r.document["waypoints"]]
+    back = [(i, j) for i in range(len(poses)) for j in range(i + 2, len(poses))
+            if se2.distance(poses[i], poses[j]) < 0.01]
+    assert back == []
+    r0 = api.plan("square_over_bump", "1", options=api.planner_options("default", merge_radius=0.0), seed=seed)
+    poses0 = [np.array(w["object_pose"]) for w in r0.document["waypoints"]]
+    assert any(se2.distance(poses0[i], poses0[j]) < 0.01 for i in range(len(poses0))
+               for j in range(i + 2, len(poses0)))

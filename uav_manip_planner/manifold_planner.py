@@ -65,6 +65,10 @@
   the same carry would only be flown again.
 - Dead ends. A node whose expansions failed ``dead_after`` times in a row is
   no longer chosen as nearest.
+- No second way to the same place. A new node within ``merge_radius`` of a
+  node that costs no more is not added: the tree is there already, as
+  cheaply, and a path through the dearer twin would go somewhere and come
+  back (a square pivoted up and back down on the bump's edge).
 """
 from __future__ import annotations
 
@@ -96,6 +100,12 @@ class ManifoldRRT(RRT):
 
     # ---------------------------------------------------------------- tree bookkeeping
     def add_node(self, node: Node, allow_duplicate: bool = False) -> Optional[int]:
+        """As the report's tree, and (``merge_radius``) not a node within merge_radius of one that
+        costs no more: the tree reaches that place already, as cheaply."""
+        if not allow_duplicate and self.opt.merge_radius > 0 and self.nodes:
+            near = np.flatnonzero(se2.distances(self.poses, node.pose, self.opt.w_r) < self.opt.merge_radius)
+            if any(self.nodes[i].cost <= node.cost for i in near):
+                return None
         idx = super().add_node(node, allow_duplicate)
         if idx is not None:
             self._fails.append(0)

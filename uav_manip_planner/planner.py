@@ -73,6 +73,7 @@ class PlannerOptions:
     stick_preference: float = 0.0
     stick_merge: float = 0.0
     translation_step: float = 0.0
+    merge_radius: float = 0.0
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -90,7 +91,8 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               shortcut_tries=2, goal_motions=2, goal_first=True,
                               goal_extension=8.0, contact_motion=True, goal_cover_radius=0.15,
                               contact_samples=1.0, lighten=True, switch_cost=2.0, goal_w_r=2.0,
-                              stick_preference=0.5, stick_merge=2e-3, translation_step=0.3),
+                              stick_preference=0.5, stick_merge=2e-3, translation_step=0.3,
+                              merge_radius=0.02),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (manifold_planner.ManifoldRRT.quasi_dynamic_step).
