@@ -1,3 +1,4 @@
+import itertools
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ from uav_manip_planner import mechanics as mc
 from uav_manip_planner import se2
 from uav_manip_planner.contacts import ContactDetector
 from uav_manip_planner.qp import QPSolver
-from uav_manip_planner.scenario import load_scenario
+from uav_manip_planner.scenario import ENV_MODES, load_scenario
 
 rng = np.random.default_rng(3)
 
@@ -339,3 +340,25 @@ def test_static_hold_within_a_jump_of_the_drones(surface):
     assert near[0] != far[0] and "loose" in near[0]  # a slack cable keeps its drone where it was
     assert np.allclose(residual(st, near[1]), 0.0, atol=1e-9)
     assert m.static_hold(st, previous + np.array([0.0, 5.0]), max_jump=0.3) is None  # out of cable reach
+
+
+def test_modes_admitting_a_twist_are_those_whose_velocity_problem_returns_it(surface):
+    """mechanics.modes_admitting: a slide to the right admits right-slide at both bottom corners,
+    a lift separate, a pivot about the right corner fixed there and separate at the left; and for
+    every mode combination, admitted exactly when (3.25) gives back the twist itself."""
+    sc, m = surface
+    st = m.state(sc.start)
+    left, right = sorted(range(2), key=lambda i: st.env[i].point[0])
+    assert mc.modes_admitting(st, [0.2, 0.0, 0.0]) == [{"right-slide"}, {"right-slide"}]
+    assert mc.modes_admitting(st, [0.0, 0.2, 0.0]) == [{"separate"}, {"separate"}]
+    pivot = np.array([0.1, 0.1, -0.2])  # clockwise about the right corner (0.5, -0.5): v = -omega x p
+    got = mc.modes_admitting(st, pivot)
+    assert got[right] == {"fixed"} and got[left] == {"separate"}
+    rng = np.random.default_rng(0)
+    twists = [rng.normal(size=3) * 0.2 for _ in range(20)] + [np.array([0.2, 0, 0]), np.array([0, 0.2, 0]), pivot]
+    for v in twists:
+        admitted = mc.modes_admitting(st, v)
+        for modes in itertools.product(ENV_MODES, repeat=2):
+            v_o = m.solve_velocity(st, modes, v)
+            back = v_o is not None and np.abs(v_o - v).max() < 1e-7
+            assert back == all(x in a for x, a in zip(modes, admitted)), (v, modes)

@@ -671,10 +671,13 @@ class ManifoldRRT(RRT):
         v_d = self.steer(st.q, target)
         prev_att, prev_drones = self._edge_state(self.nodes[a], len(st.att))
         free = False  # the motion's geometry checked
+        admitted = mc.modes_admitting(st, v_d)
         for env_modes in self.env_mode_list(st):
+            if not all(m in ok for m, ok in zip(env_modes, admitted)):
+                continue  # b is not straight along this mode's manifold
             v_o = self.mech.solve_velocity(st, env_modes, v_d)
             if v_o is None or self.twist_norm(v_o - v_d) > 1e-9:
-                continue  # b is not straight along this mode's manifold
+                continue
             first = self.forces_for(st, env_modes, prev_att, prev_drones)
             if not self.opt.quasi_dynamic:
                 if first is None:

@@ -192,26 +192,44 @@ def force_constraints(state: PoseState, modes: Modes):
     return A, b, C, np.array([row[3] for row in ineq], float)
 
 
+# (3.22)-(3.24) per environment contact mode, on the contact velocity (v_cx, v_cy) = G_i^T v_o:
+# the components that are zero, and (component, sign) with sign * component >= VELOCITY_MARGIN.
+_VELOCITY_ROWS = {
+    "separate": ((), ((1, 1.0),)),
+    "fixed": ((0, 1), ()),
+    "right-slide": ((1,), ((0, 1.0),)),
+    "left-slide": ((1,), ((0, -1.0),)),
+}
+
+
 def velocity_constraints(state: PoseState, modes: Modes):
     """(3.22)-(3.24): A v_o = b, C v_o >= l, with v_c = G^T v_o (3.14) of the environment contacts."""
     A_rows, b, C_rows, l = [], [], [], []
     for i, (c, m) in enumerate(zip(state.env, modes)):
-        Gi_T = state.G[:, 2 * i:2 * i + 2].T  # rows: v_cx, v_cy
-        if m == "separate":
-            C_rows.append(Gi_T[1]); l.append(VELOCITY_MARGIN)
-        elif m == "fixed":
-            A_rows += [Gi_T[0], Gi_T[1]]; b += [0.0, 0.0]
-        elif m == "right-slide":
-            A_rows.append(Gi_T[1]); b.append(0.0)
-            C_rows.append(Gi_T[0]); l.append(VELOCITY_MARGIN)
-        elif m == "left-slide":
-            A_rows.append(Gi_T[1]); b.append(0.0)
-            C_rows.append(-Gi_T[0]); l.append(VELOCITY_MARGIN)
-        else:
+        if m not in _VELOCITY_ROWS:
             raise ValueError(f"environment contact {i}: unknown mode {m!r}")
+        Gi_T = state.G[:, 2 * i:2 * i + 2].T  # rows: v_cx, v_cy
+        zero, positive = _VELOCITY_ROWS[m]
+        for k in zero:
+            A_rows.append(Gi_T[k]); b.append(0.0)
+        for k, sign in positive:
+            C_rows.append(sign * Gi_T[k]); l.append(VELOCITY_MARGIN)
     A = np.array(A_rows) if A_rows else np.zeros((0, 3))
     C = np.array(C_rows) if C_rows else np.zeros((0, 3))
     return A, np.array(b, float), C, np.array(l, float)
+
+
+def modes_admitting(state: PoseState, v, tol: float = 1e-8) -> List[set]:
+    """Per environment contact, the modes whose velocity constraints (3.22)-(3.24) the body twist
+    v itself meets to within tol: for modes made of these, (3.25) returns v."""
+    vc = state.G[:, :2 * len(state.env)].T @ np.asarray(v, float)
+    out = []
+    for i in range(len(state.env)):
+        u = vc[2 * i:2 * i + 2]
+        out.append({m for m, (zero, positive) in _VELOCITY_ROWS.items()
+                    if all(abs(u[k]) <= tol for k in zero) and
+                    all(sign * u[k] >= VELOCITY_MARGIN - tol for k, sign in positive)})
+    return out
 
 
 @dataclass
