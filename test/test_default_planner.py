@@ -1,4 +1,6 @@
 """The default planner (report chapter 6): valid plans, bounded drone jumps, cheaper paths."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -341,19 +343,26 @@ def test_waypoints_are_a_translation_step_apart_where_the_object_does_not_turn()
 
 def test_a_node_near_a_cheaper_one_is_not_added():
     """merge_radius: a new node within it of a node that costs no more is refused (the tree is
-    there already, as cheaply); a cheaper one, or one farther away, is added."""
+    there already, as cheaply); it is added when it is cheaper, farther away, near a dead end,
+    or when its drones are more than a drone jump from the near node's (another placement)."""
     rrt, st, env, v_o = _slide_from_the_start()
     radius = rrt.opt.merge_radius
     assert radius > 0
     slide = rrt.extend_along(0, st, env, v_o, rrt.goal, "full")
     n = rrt.nodes[slide[0]]
-    near = n.pose + np.array([0.5 * radius, 0.0, 0.0])
+
+    def add(offset, cost, drones=None):
+        return rrt.add_node(Node(n.pose + offset, 0, n.modes, drones or n.drones, n.forces, n.cost + cost))
+
     size = len(rrt.nodes)
-    assert rrt.add_node(Node(near, 0, n.modes, n.drones, n.forces, n.cost + 0.01)) is None
-    assert len(rrt.nodes) == size
-    assert rrt.add_node(Node(near, 0, n.modes, n.drones, n.forces, n.cost - 0.01)) == size
-    far = n.pose + np.array([0.0, 2.0 * radius, 0.0])
-    assert rrt.add_node(Node(far, 0, n.modes, n.drones, n.forces, n.cost + 0.01)) == size + 1
+    assert add([0.5 * radius, 0, 0], 0.01) is None and len(rrt.nodes) == size
+    rrt._fails[slide[0]] = rrt.opt.dead_after
+    assert add([0.5 * radius, 0, 0], 0.01) == size  # near a dead end
+    rrt._fails[slide[0]] = 0
+    moved = replace(n.drones, positions=n.drones.positions + [0.0, 1.5 * rrt.opt.max_drone_jump])
+    assert add([-0.5 * radius, 0, 0], 0.02, moved) == size + 1
+    assert add([0, 0.5 * radius, 0], -0.01) == size + 2  # cheaper than every node near it
+    assert add([0, 2.0 * radius, 0], 0.01) == size + 3  # farther than the radius
 
 
 @pytest.mark.parametrize("seed", [0, 3, 7])

@@ -66,9 +66,10 @@
 - Dead ends. A node whose expansions failed ``dead_after`` times in a row is
   no longer chosen as nearest.
 - No second way to the same place. A new node within ``merge_radius`` of a
-  node that costs no more is not added: the tree is there already, as
-  cheaply, and a path through the dearer twin would go somewhere and come
-  back (a square pivoted up and back down on the bump's edge).
+  node that costs no more, is not a dead end and has its drones within
+  ``max_drone_jump`` of the new node's is not added: the tree is there
+  already, as cheaply, and a path through the dearer twin would go somewhere
+  and come back (a square pivoted up and back down on the bump's edge).
 """
 from __future__ import annotations
 
@@ -100,16 +101,27 @@ class ManifoldRRT(RRT):
 
     # ---------------------------------------------------------------- tree bookkeeping
     def add_node(self, node: Node, allow_duplicate: bool = False) -> Optional[int]:
-        """As the report's tree, and (``merge_radius``) not a node within merge_radius of one that
-        costs no more: the tree reaches that place already, as cheaply."""
+        """As the report's tree, and (``merge_radius``) not a node within merge_radius of a twin
+        (``_twin``): the tree reaches that place already, as cheaply."""
         if not allow_duplicate and self.opt.merge_radius > 0 and self.nodes:
             near = np.flatnonzero(se2.distances(self.poses, node.pose, self.opt.w_r) < self.opt.merge_radius)
-            if any(self.nodes[i].cost <= node.cost for i in near):
+            if any(self._twin(i, node) for i in near):
                 return None
         idx = super().add_node(node, allow_duplicate)
         if idx is not None:
             self._fails.append(0)
         return idx
+
+    def _twin(self, i: int, node: Node) -> bool:
+        """Whether node i, near the new node, stands for it: it costs no more, is not a dead end,
+        and its drones are within max_drone_jump of the new node's (a drone placement one
+        waypoint's move apart, not the other side of the object)."""
+        other = self.nodes[i]
+        if other.cost > node.cost or (self.opt.dead_after and self._fails[i] >= self.opt.dead_after):
+            return False
+        if other.drones is None or node.drones is None:
+            return True
+        return mc.drone_jump(other.drones.positions, node.drones.positions) <= self.opt.max_drone_jump
 
     def nearest(self, q) -> int:
         d = se2.distances(self.poses, q, self.opt.w_r)
