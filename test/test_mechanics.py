@@ -89,7 +89,7 @@ def test_sat_depth_of_convex_polygons():
     assert sat_depth(square, square + [0.7, 0.95]) == pytest.approx(0.05)
     assert sat_depth(square, square + [1.2, 0.0]) == pytest.approx(-0.2)
     assert sat_depth(square, square[::-1] + [0.5, 0.0]) == pytest.approx(0.5)  # either orientation
-    turned = (square - 0.5) @ mc.rotation(math.pi / 4).T + [0.5, 1.0 + math.sqrt(0.5) - 0.1]
+    turned = (square - 0.5) @ se2.rotation(math.pi / 4).T + [0.5, 1.0 + math.sqrt(0.5) - 0.1]
     assert sat_depth(square, turned) == pytest.approx(0.1)  # a corner 0.1 into a face
 
 
@@ -316,7 +316,7 @@ def test_loose_drone_clears_a_vertical_face():
     ds = m.drones(st, modes, lam)
     assert ds.valid, ds.reason
     q = st.q
-    hook = q[:2] + mc.rotation(q[2]) @ st.att[1].point
+    hook = q[:2] + se2.rotation(q[2]) @ st.att[1].point
     above = hook + np.array([0.0, mc.SLACK_FRACTION * sc.drones[1].cable_length])
     assert not m._position_free(above, q)  # straight above is inside the square
     assert np.linalg.norm(ds.positions[1] - hook) <= sc.drones[1].cable_length

@@ -6,7 +6,8 @@ import pytest
 
 from uav_manip_planner import api
 from uav_manip_planner.check import check_plan
-from uav_manip_planner.mechanics import Mechanics, rotation
+from uav_manip_planner.mechanics import Mechanics
+from uav_manip_planner.se2 import rotation
 from uav_manip_planner.planner import PLANNERS
 from uav_manip_planner.scenario import load_scenario
 

@@ -77,3 +77,10 @@ def test_distance_3_9():
     nodes = rng.normal(size=(30, 3))
     q = np.array([0.2, -0.1, 2.9])
     assert np.allclose(se2.distances(nodes, q, 0.7), [se2.distance(n, q, 0.7) for n in nodes])
+
+
+def test_rotation_is_the_pose_matrix_block_and_composes():
+    for a, b in [(0.3, -1.2), (3.0, 2.5), (-0.7, 0.0)]:
+        assert np.allclose(se2.rotation(a), se2.pose_to_matrix([1.0, 2.0, a])[:2, :2])
+        assert np.allclose(se2.rotation(a) @ se2.rotation(b), se2.rotation(a + b))
+        assert np.allclose(se2.rotation(a).T @ se2.rotation(a), np.eye(2))

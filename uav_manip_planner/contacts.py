@@ -23,6 +23,7 @@ import pymunk
 
 from .memo import Memo
 from .scenario import HalfPlanes, Scenario
+from .se2 import rotation
 
 CONTACT_MARGIN = 0.005
 MERGE_DISTANCE = 1e-3
@@ -105,7 +106,7 @@ class ContactDetector:
                         # least overlap over their edge normals (separating axes), never more. Up to
                         # the margin or the scenario's tolerance, pymunk's depth stands.
                         if sat is None:
-                            world = self._object_polys[k] @ np.array([[c, s], [-s, c]]) + (x, y)
+                            world = self._object_polys[k] @ rotation(th).T + (x, y)
                             sat = sat_depth(world, self._env_polys[idx])
                         depth = min(depth, sat)
                     max_depth = max(max_depth, depth)
@@ -127,11 +128,10 @@ class ContactDetector:
         exactly when (x, y) lies in the Minkowski sum Q + (-P); the highest such y on the line
         X = x is the upper hull of the pairwise vertex differences there, the largest value of
         the segments between two of them that span x."""
-        c, s = math.cos(theta), math.sin(theta)
-        rot = np.array([[c, -s], [s, c]])
+        rot_t = rotation(theta).T
         best = None
         for poly in self._object_polys:
-            p = poly @ rot.T
+            p = poly @ rot_t
             for q in self._env_polys:
                 pts = (q[:, None, :] - p[None, :, :]).reshape(-1, 2)
                 y = _upper_hull_at(pts, x)

@@ -248,7 +248,7 @@ class ManifoldRRT(RRT):
         env = tuple("separate" if m == "separate" else "fixed" for m in modes_b[:n_env])
         hold_a = env + tuple(prev_att)
         q = st.q
-        attach = [q[:2] + mc.rotation(q[2]) @ c.point for c in st.att]
+        attach = [q[:2] + se2.rotation(q[2]) @ c.point for c in st.att]
         dirs = np.array([(p - a) / max(1e-12, np.linalg.norm(p - a)) for p, a in zip(prev, attach)])
         lam_a = self.mech.solve_forces_towards(st, hold_a, dirs)
         if lam_a is None:
@@ -802,8 +802,8 @@ def _same_contact(a, qa, b, qb) -> bool:
         return False
     if math.hypot(a.point[0] - b.point[0], a.point[1] - b.point[1]) < _SAME_CONTACT:
         return True
-    wa = qa[:2] + mc.rotation(qa[2]) @ a.point
-    wb = qb[:2] + mc.rotation(qb[2]) @ b.point
+    wa = qa[:2] + se2.rotation(qa[2]) @ a.point
+    wb = qb[:2] + se2.rotation(qb[2]) @ b.point
     return bool(np.linalg.norm(wa - wb) < _SAME_CONTACT)
 
 

@@ -37,6 +37,7 @@ from .contacts import Contact, ContactDetector, attachment_contacts
 from .memo import Memo
 from .qp import QPSolver
 from .scenario import ATT_MODES, ENV_MODES, HalfPlanes, Scenario
+from .se2 import rotation
 
 FORCE_MARGIN = 1e-3
 VELOCITY_MARGIN = 1e-3
@@ -78,12 +79,6 @@ def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
 def contact_rotation(n) -> np.ndarray:
     """R_BC of (3.11): columns are the contact frame's x axis and normal (y axis), body frame."""
     return np.array([[n[1], n[0]], [-n[0], n[1]]])
-
-
-def rotation(theta: float) -> np.ndarray:
-    """R_WB of pose angle theta."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 def external_wrench(q, scenario: Scenario) -> np.ndarray:

@@ -24,7 +24,8 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from .mechanics import Mechanics, Modes, PoseState, rotation
+from .mechanics import Mechanics, Modes, PoseState
+from .se2 import rotation
 from .planner import TreeResult
 from .scenario import Scenario
 

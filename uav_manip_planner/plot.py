@@ -5,7 +5,7 @@ from typing import Optional
 
 import numpy as np
 
-from .mechanics import rotation
+from .se2 import rotation
 
 
 def _object_outline(doc: dict, pose):

@@ -46,7 +46,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import __version__
-from . import frames
+from . import frames, se2
 
 # --------------------------------------------------------------------------------------------
 # Constants
@@ -564,8 +564,7 @@ def state_markers(document: Dict[str, Any], k: int, frame_id: str, time_ns: int)
             markers.append(marker(frame_id, time_ns, "thrust", i, ARROW,
                                   scale=(0.025, 0.05, 0.06), color=rgba(0.2, 0.3, 0.8, 0.8),
                                   points=[plane_point(p), plane_point(tip)]))
-    c, s = math.cos(q[2]), math.sin(q[2])
-    rot = np.array([[c, -s], [s, c]])
+    rot = se2.rotation(q[2])
     env_id = 0
     for contact in wp.get("contacts", []):
         mode = str(contact.get("mode", ""))

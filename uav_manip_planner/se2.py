@@ -17,6 +17,12 @@ def wrap(theta: float) -> float:
     return (float(theta) + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def rotation(theta: float) -> np.ndarray:
+    """R_WB of pose angle theta: body-frame vectors to world ones."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
 def pose_to_matrix(q) -> np.ndarray:
     """(3.1): q = (x, y, theta) -> g_WB, a 3x3 homogeneous matrix."""
     x, y, th = float(q[0]), float(q[1]), float(q[2])
