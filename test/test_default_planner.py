@@ -380,3 +380,20 @@ def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
     poses0 = [np.array(w["object_pose"]) for w in r0.document["waypoints"]]
     assert any(se2.distance(poses0[i], poses0[j]) < 0.01 for i in range(len(poses0))
                for j in range(i + 2, len(poses0)))
+
+
+@pytest.mark.parametrize("seed", [36, 44])
+def test_goal_tries_from_contact_events_make_the_bump_plan_cheaper(seed):
+    """square_over_bump 1: on these seeds the search's first way to the goal turns the square past
+    the quarter turn and back; one goal extension from a landing near the goal (a contact event
+    the greedy goal connection gave up at) reaches it directly. The plan is valid, ends in the
+    goal region and is cheaper than without the event goals."""
+    opt = PLANNERS["default"]
+    assert opt.event_goals > 0
+    r = api.plan("square_over_bump", "1", planner="default", seed=seed)
+    r0 = api.plan("square_over_bump", "1", options=api.planner_options("default", event_goals=0), seed=seed)
+    assert r.success and r0.success and check_plan(r.document) == []
+    last = np.array(r.document["waypoints"][-1]["object_pose"])
+    req = r.document["request"]
+    assert se2.distance(last, np.array(req["goal"]), req["w_r"]) < req["goal_radius"]
+    assert r.document["stats"]["effort"] < 0.95 * r0.document["stats"]["effort"]

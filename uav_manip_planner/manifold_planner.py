@@ -57,6 +57,10 @@
   that rests on what is below it. Uniform samples are mostly in the air,
   where one or two cables cannot hold a turned object; resting ones pull the
   tree towards poses the world holds.
+- Goal from the contact events. Once a path is found, the contact events of
+  the tree near the goal (``event_radius`` goal radii) that cost less than
+  the path are extended towards the goal, the closest first (at most
+  ``event_goals``), and the path becomes the cheapest to any goal node.
 - Goal connection. After each extension towards a sample, the new node
   closest to the goal (angle weighted twice, ``goal_w_r``) is extended
   towards the goal. Such an extension stops
@@ -82,7 +86,7 @@ import numpy as np
 from . import se2
 from . import mechanics as mc
 from .mechanics import Modes, PoseState
-from .planner import RRT, Node
+from .planner import RRT, Node, dijkstra_path
 from .scenario import ATT_MODES, ENV_MODES
 
 _MERGE_TWIST = 1e-7
@@ -573,12 +577,34 @@ class ManifoldRRT(RRT):
 
     # ---------------------------------------------------------------- shortcuts (6.3)
     def improve_path(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
-        """The shortcut pass, then the effort pass (6.3)."""
+        """The goal from the contact events near it, the shortcut pass, then the effort pass (6.3)."""
+        if self.opt.event_goals:
+            path = self._goal_from_events(path, deadline)
         if self.opt.shortcut and len(path) >= 3:
             path = self._shortcut(list(path), deadline)
         if self.opt.lighten:
             self._lighten(path)
         return path
+
+    def _goal_from_events(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
+        """Once a path is found: extend towards the goal from the tree's contact events (nodes
+        where the contact set changed) within ``event_radius`` goal radii of the goal that cost
+        less than the path, the closest first, at most ``event_goals`` of them; the path is then
+        the cheapest to any goal node (Dijkstra), never dearer than before. The search stops at
+        its first goal node, and the greedy goal connection gives up where the goal distance
+        grows on the way (a square pivoted down a bump's edge turns away from the goal's angle),
+        so the landing such a pivot ends on may never have been extended towards the goal."""
+        bound = self.nodes[path[-1]].cost
+        reach = self.opt.event_radius * self.goal_radius
+        env = [len(self.mech.state(n.pose).env) for n in self.nodes]
+        events = [i for i, n in enumerate(self.nodes) if n.parent is not None and env[i] != env[n.parent]
+                  and n.cost < bound and self.goal_distance(n.pose) < reach]
+        goals = [path[-1]]
+        for i in sorted(events, key=lambda i: self.goal_distance(self.nodes[i].pose))[:self.opt.event_goals]:
+            if deadline():
+                break
+            goals += [k for k in self.extend(i, self.goal, deadline) if self.is_goal(k)]
+        return dijkstra_path(self.nodes, 0, goals) if len(goals) > 1 else path
 
     def _lighten(self, path: List[int]) -> None:
         """Effort pass (6.3). The poses and environment modes of the path stay; the edge into each

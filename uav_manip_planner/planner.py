@@ -74,6 +74,8 @@ class PlannerOptions:
     stick_merge: float = 0.0
     translation_step: float = 0.0
     merge_radius: float = 0.0
+    event_goals: int = 0
+    event_radius: float = math.inf
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -92,7 +94,7 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               goal_extension=8.0, contact_motion=True, goal_cover_radius=0.15,
                               contact_samples=1.0, lighten=True, switch_cost=2.0, goal_w_r=2.0,
                               stick_preference=0.5, stick_merge=2e-3, translation_step=0.3,
-                              merge_radius=0.02),
+                              merge_radius=0.02, event_goals=5, event_radius=3.0),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (manifold_planner.ManifoldRRT.quasi_dynamic_step).
@@ -263,6 +265,10 @@ class RRT:
         """Lines 4-24 of algorithm 1: extend the nearest node towards the sample."""
         return self.extend(self.nearest(q_rand), q_rand, deadline)
 
+    def is_goal(self, idx: int) -> bool:
+        """Node idx ends a plan: within goal_radius of the goal (3.9) and held motionless there."""
+        return se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r) < self.goal_radius and self.can_hold(idx)
+
     def can_hold(self, idx: int) -> bool:
         """A goal node must be a valid last waypoint: held motionless within the drone limits."""
         node = self.nodes[idx]
@@ -279,7 +285,7 @@ class RRT:
         goals: List[int] = []
         reason = "node limit reached"
         best = se2.distance(self.start, self.goal, self.opt.w_r)
-        if best < self.goal_radius and self.can_hold(0):
+        if self.is_goal(0):
             goals.append(0)
         last_report = 0.0
         after_goal = 0
@@ -301,9 +307,8 @@ class RRT:
             q_rand = self.sample()
             self.stats.sampled_nodes += 1
             for idx in self.expand(q_rand, deadline):
-                d = se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r)
-                best = min(best, d)
-                if d < self.goal_radius and self.can_hold(idx):
+                best = min(best, se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r))
+                if self.is_goal(idx):
                     goals.append(idx)
             if progress is not None and (elapsed - last_report > 0.5 or goals):
                 last_report = elapsed
