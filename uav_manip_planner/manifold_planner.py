@@ -179,7 +179,11 @@ class ManifoldRRT(RRT):
     def goal_distance(self, q) -> float:
         """(3.9) to the goal with the angle weighted by ``goal_w_r``: how the goal connection picks
         the node it extends and judges its progress (w_r when unset)."""
-        return se2.distance(q, self.goal, self.opt.w_r if self.opt.goal_w_r is None else self.opt.goal_w_r)
+        return se2.distance(q, self.goal, self._goal_weight)
+
+    @property
+    def _goal_weight(self) -> float:
+        return self.opt.w_r if self.opt.goal_w_r is None else self.opt.goal_w_r
 
     def motions_to_try(self, q_rand) -> int:
         """How many distinct motions one extension follows: towards the goal only the best few
@@ -595,12 +599,16 @@ class ManifoldRRT(RRT):
         grows on the way (a square pivoted down a bump's edge turns away from the goal's angle),
         so the landing such a pivot ends on may never have been extended towards the goal."""
         bound = self.nodes[path[-1]].cost
-        reach = self.opt.event_radius * self.goal_radius
-        env = [len(self.mech.state(n.pose).env) for n in self.nodes]
-        events = [i for i, n in enumerate(self.nodes) if n.parent is not None and env[i] != env[n.parent]
-                  and n.cost < bound and self.goal_distance(n.pose) < reach]
+        d = se2.distances(self.poses, self.goal, self._goal_weight)
+
+        def contacts(i: int) -> int:
+            return len(self.mech.state(self.nodes[i].pose).env)
+        near = np.flatnonzero(d < self.opt.event_radius * self.goal_radius)
+        events = [int(i) for i in near[np.argsort(d[near], kind="stable")]
+                  if self.nodes[i].parent is not None and self.nodes[i].cost < bound and
+                  contacts(i) != contacts(self.nodes[i].parent)]
         goals = [path[-1]]
-        for i in sorted(events, key=lambda i: self.goal_distance(self.nodes[i].pose))[:self.opt.event_goals]:
+        for i in events[:self.opt.event_goals]:
             if deadline():
                 break
             goals += [k for k in self.extend(i, self.goal, deadline) if self.is_goal(k)]
