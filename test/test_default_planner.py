@@ -382,12 +382,13 @@ def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
                for j in range(i + 2, len(poses0)))
 
 
-@pytest.mark.parametrize("seed", [36, 44])
+@pytest.mark.parametrize("seed", [36, 44, 7])
 def test_goal_tries_from_contact_events_make_the_bump_plan_cheaper(seed):
-    """square_over_bump 1: on these seeds the search's first way to the goal turns the square past
-    the quarter turn and back; one goal extension from a landing near the goal (a contact event
-    the greedy goal connection gave up at) reaches it directly. The plan is valid, ends in the
-    goal region and is cheaper than without the event goals."""
+    """square_over_bump 1: on seeds 36 and 44 the search's first way to the goal turns the square
+    past the quarter turn and back, on seed 7 it first tips the square the other way; goal
+    extensions from the contact events near the goal (landings the greedy goal connection gave
+    up at, and the landings those extensions end on) reach it from the cheap branch. The plan
+    is valid, ends in the goal region and is cheaper than without the event goals."""
     opt = PLANNERS["default"]
     assert opt.event_goals > 0
     r = api.plan("square_over_bump", "1", planner="default", seed=seed)

@@ -59,8 +59,9 @@
   tree towards poses the world holds.
 - Goal from the contact events. Once a path is found, the contact events of
   the tree near the goal (``event_radius`` goal radii) that cost less than
-  the path are extended towards the goal, the closest first (at most
-  ``event_goals``), and the path becomes the cheapest to any goal node.
+  the path are extended towards the goal, the closest first, and so are the
+  events these extensions end on (at most ``event_goals`` extensions); the
+  path becomes the cheapest to any goal node.
 - Goal connection. After each extension towards a sample, the new node
   closest to the goal (angle weighted twice, ``goal_w_r``) is extended
   towards the goal. Such an extension stops
@@ -77,6 +78,7 @@
 """
 from __future__ import annotations
 
+import heapq
 import itertools
 import math
 from typing import Callable, List, Optional, Sequence, Tuple
@@ -591,27 +593,35 @@ class ManifoldRRT(RRT):
         return path
 
     def _goal_from_events(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
-        """Once a path is found: extend towards the goal from the tree's contact events (nodes
-        where the contact set changed) within ``event_radius`` goal radii of the goal that cost
-        less than the path, the closest first, at most ``event_goals`` of them; the path is then
-        the cheapest to any goal node (Dijkstra), never dearer than before. The search stops at
-        its first goal node, and the greedy goal connection gives up where the goal distance
-        grows on the way (a square pivoted down a bump's edge turns away from the goal's angle),
-        so the landing such a pivot ends on may never have been extended towards the goal."""
+        """Once a path is found: goal extensions from the tree's contact events (nodes where the
+        contact set changed) within ``event_radius`` goal radii of the goal that cost less than
+        the path, the closest to the goal first, at most ``event_goals`` extensions; an event
+        such an extension ends on (a landing) joins the queue. The path is then the cheapest to
+        any goal node (Dijkstra), never dearer than before. The search stops at its first goal
+        node, and the greedy goal connection gives up where the goal distance grows on the way
+        (a square pivoted down a bump's edge turns away from the goal's angle), so the landing
+        such a pivot ends on may never have been extended towards the goal."""
         bound = self.nodes[path[-1]].cost
-        d = se2.distances(self.poses, self.goal, self._goal_weight)
+        reach = self.opt.event_radius * self.goal_radius
 
         def contacts(i: int) -> int:
             return len(self.mech.state(self.nodes[i].pose).env)
-        near = np.flatnonzero(d < self.opt.event_radius * self.goal_radius)
-        events = [int(i) for i in near[np.argsort(d[near], kind="stable")]
-                  if self.nodes[i].parent is not None and self.nodes[i].cost < bound and
-                  contacts(i) != contacts(self.nodes[i].parent)]
+
+        def events(ids) -> list:
+            return [(self.goal_distance(self.nodes[i].pose), i) for i in ids
+                    if self.nodes[i].parent is not None and self.nodes[i].cost < bound and
+                    self.goal_distance(self.nodes[i].pose) < reach and contacts(i) != contacts(self.nodes[i].parent)]
+        d = se2.distances(self.poses, self.goal, self._goal_weight)
+        queue = events(int(i) for i in np.flatnonzero(d < reach))
+        heapq.heapify(queue)
         goals = [path[-1]]
-        for i in events[:self.opt.event_goals]:
-            if deadline():
+        for _ in range(self.opt.event_goals):
+            if not queue or deadline():
                 break
-            goals += [k for k in self.extend(i, self.goal, deadline) if self.is_goal(k)]
+            new = self.extend(heapq.heappop(queue)[1], self.goal, deadline)
+            goals += [k for k in new if self.is_goal(k)]
+            for item in events(new):  # a landing on the way is a contact event too
+                heapq.heappush(queue, item)
         return dijkstra_path(self.nodes, 0, goals) if len(goals) > 1 else path
 
     def _lighten(self, path: List[int]) -> None:
