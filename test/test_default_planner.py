@@ -376,7 +376,9 @@ def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
     back = [(i, j) for i in range(len(poses)) for j in range(i + 2, len(poses))
             if se2.distance(poses[i], poses[j]) < 0.01]
     assert back == []
-    r0 = api.plan("square_over_bump", "1", options=api.planner_options("default", merge_radius=0.0), seed=seed)
+    # without the merge (and the later goal tries, which also remove such paths) they come back
+    r0 = api.plan("square_over_bump", "1", options=api.planner_options("default", merge_radius=0.0, event_goals=0),
+                  seed=seed)
     poses0 = [np.array(w["object_pose"]) for w in r0.document["waypoints"]]
     assert any(se2.distance(poses0[i], poses0[j]) < 0.01 for i in range(len(poses0))
                for j in range(i + 2, len(poses0)))
