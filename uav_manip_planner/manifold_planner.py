@@ -102,6 +102,7 @@ class ManifoldRRT(RRT):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._fails: List[int] = [0]
+        self._goal_tried = set()  # nodes already extended towards the goal
         w = self.sc.obj.mass + sum(d.mass for d in self.sc.drones)
         self._weight = max(1e-9, w * self.sc.gravity)
 
@@ -338,6 +339,8 @@ class ManifoldRRT(RRT):
         near = self.nodes[i_near]
         st = self.mech.state(near.pose)
         added: List[int] = []
+        if np.array_equal(q_rand, self.goal):
+            self._goal_tried.add(i_near)
         steers = ["full", "translation"] if self.opt.translation_steer else ["full"]
         # [distance to the wanted motion, v_o, steer kind, [env modes], {env modes: their own v_o}]
         groups: List[list] = []
@@ -595,7 +598,8 @@ class ManifoldRRT(RRT):
     def _goal_from_events(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
         """Once a path is found: goal extensions from the tree's contact events (nodes where the
         contact set changed) within ``event_radius`` goal radii of the goal that cost less than
-        the path, the closest to the goal first, at most ``event_goals`` extensions; an event
+        the path and have not been extended towards the goal yet, the closest to the goal first,
+        at most ``event_goals`` extensions; an event
         such an extension ends on (a landing) joins the queue. The path is then the cheapest to
         any goal node (Dijkstra), never dearer than before. The search stops at its first goal
         node, and the greedy goal connection gives up where the goal distance grows on the way
@@ -610,6 +614,7 @@ class ManifoldRRT(RRT):
         def events(ids) -> list:
             return [(self.goal_distance(self.nodes[i].pose), i) for i in ids
                     if self.nodes[i].parent is not None and self.nodes[i].cost < bound and
+                    i not in self._goal_tried and
                     self.goal_distance(self.nodes[i].pose) < reach and contacts(i) != contacts(self.nodes[i].parent)]
         d = se2.distances(self.poses, self.goal, self._goal_weight)
         queue = events(int(i) for i in np.flatnonzero(d < reach))
