@@ -400,3 +400,13 @@ def test_goal_tries_from_contact_events_make_the_bump_plan_cheaper(seed):
     req = r.document["request"]
     assert se2.distance(last, np.array(req["goal"]), req["w_r"]) < req["goal_radius"]
     assert r.document["stats"]["effort"] < 0.95 * r0.document["stats"]["effort"]
+
+
+def test_goal_tries_skip_nodes_already_extended_towards_the_goal():
+    """square_with_single_drone 2: every contact event near the goal was extended towards it by the
+    search already; the goal tries do not fly those extensions again (the same plan and the same
+    QP solves as without them)."""
+    r = api.plan("square_with_single_drone", "2", planner="default", seed=0)
+    r0 = api.plan("square_with_single_drone", "2", options=api.planner_options("default", event_goals=0), seed=0)
+    assert r.document["waypoints"] == r0.document["waypoints"]
+    assert r.document["stats"]["qp_solves"] == r0.document["stats"]["qp_solves"]
