@@ -599,9 +599,9 @@ class ManifoldRRT(RRT):
         """Once a path is found: goal extensions from the tree's contact events (nodes where the
         contact set changed) within ``event_radius`` goal radii of the goal that cost less than
         the path and have not been extended towards the goal yet, the closest to the goal first,
-        at most ``event_goals`` extensions; an event
-        such an extension ends on (a landing) joins the queue. The path is then the cheapest to
-        any goal node (Dijkstra), never dearer than before. The search stops at its first goal
+        at most ``event_goals`` extensions; an event such an extension ends on (a landing) joins
+        the queue. The path is then the cheapest to any goal node (Dijkstra), never dearer than
+        before. The search stops at its first goal
         node, and the greedy goal connection gives up where the goal distance grows on the way
         (a square pivoted down a bump's edge turns away from the goal's angle), so the landing
         such a pivot ends on may never have been extended towards the goal."""
@@ -612,12 +612,15 @@ class ManifoldRRT(RRT):
             return len(self.mech.state(self.nodes[i].pose).env)
 
         def events(ids) -> list:
-            return [(self.goal_distance(self.nodes[i].pose), i) for i in ids
-                    if self.nodes[i].parent is not None and self.nodes[i].cost < bound and
-                    i not in self._goal_tried and
-                    self.goal_distance(self.nodes[i].pose) < reach and contacts(i) != contacts(self.nodes[i].parent)]
-        d = se2.distances(self.poses, self.goal, self._goal_weight)
-        queue = events(int(i) for i in np.flatnonzero(d < reach))
+            """(goal distance, node) of the nodes among ids that qualify."""
+            out = []
+            for i in ids:
+                di, n = self.goal_distance(self.nodes[i].pose), self.nodes[i]
+                if di < reach and n.parent is not None and n.cost < bound and i not in self._goal_tried \
+                        and contacts(i) != contacts(n.parent):
+                    out.append((di, i))
+            return out
+        queue = events(int(i) for i in np.flatnonzero(se2.distances(self.poses, self.goal, self._goal_weight) < reach))
         heapq.heapify(queue)
         goals = [path[-1]]
         for _ in range(self.opt.event_goals):
