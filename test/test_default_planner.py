@@ -410,3 +410,29 @@ def test_goal_tries_skip_nodes_already_extended_towards_the_goal():
     r0 = api.plan("square_with_single_drone", "2", options=api.planner_options("default", event_goals=0), seed=0)
     assert r.document["waypoints"] == r0.document["waypoints"]
     assert r.document["stats"]["qp_solves"] == r0.document["stats"]["qp_solves"]
+
+
+def test_a_shortcut_flies_past_max_extension_to_its_target():
+    """connect (the shortcut pass) lands on a waypoint farther than max_extension away, with
+    waypoints at most translation_step apart and the square level (one cable holds it in the air
+    only at theta = 0); an extension of the search towards the same pose stops after about
+    max_extension of travel."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_with_single_drone", "5")
+    opt = PLANNERS["default"]
+    rrt = make_planner(sc, opt, sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    far = sc.start + np.array([2.5, -0.3, 0.0])
+    assert se2.distance(sc.start, far, opt.w_r) > 2 * opt.max_extension
+    rrt.add_node(Node(far, 0, None, None, None, 100.0))
+    landed = rrt.connect(0, 1, None)
+    assert landed and np.array_equal(rrt.nodes[landed[-1]].pose, far)
+    poses = [rrt.nodes[0].pose] + [rrt.nodes[i].pose for i in landed]
+    steps = [se2.distance(a, b, opt.w_r) for a, b in zip(poses, poses[1:])]
+    assert max(steps) <= opt.translation_step + 1e-9 and all(abs(p[2]) < 1e-9 for p in poses)
+    for i in landed:
+        assert rrt.mech.static_hold(rrt.mech.state(rrt.nodes[i].pose)) is not None
+    rrt._truncate(2)
+    st = rrt.mech.state(sc.start)
+    search = rrt.extend_along(0, st, (), rrt.steer(st.q, far), far, "full")
+    travelled = se2.distance(sc.start, rrt.nodes[search[-1]].pose, opt.w_r)
+    assert opt.max_extension <= travelled < opt.max_extension + opt.translation_step + 1e-9

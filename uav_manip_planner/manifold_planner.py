@@ -422,17 +422,19 @@ class ManifoldRRT(RRT):
 
     def extend_along(self, i_from: int, st: PoseState, env_modes: Tuple[str, ...], v_o, target,
                      kind: str, deadline=None, allow_duplicate: bool = False,
-                     first=None, max_cost: float = math.inf) -> List[int]:
+                     first=None, max_cost: float = math.inf, reach: Optional[float] = None) -> List[int]:
         """Follow one environment mode from node i_from towards target; return the nodes added.
 
         ``first``: the forces already found for the first step (modes, lambda, drones). The
-        extension stops before a node whose cost would reach ``max_cost``."""
+        extension stops before a node whose cost would reach ``max_cost``, and after ``reach`` of
+        travel (default: goal_extension towards the goal, max_extension elsewhere)."""
         added: List[int] = []
         parent = i_from
         prev_att, prev_drones = self._edge_state(self.nodes[i_from], len(st.att))
         travelled = 0.0
         to_goal = np.array_equal(target, self.goal)
-        reach = self.opt.goal_extension if to_goal else self.opt.max_extension
+        if reach is None:
+            reach = self.opt.goal_extension if to_goal else self.opt.max_extension
         size0 = len(self.nodes)
         while travelled < reach:
             if deadline is not None and deadline():
@@ -729,7 +731,8 @@ class ManifoldRRT(RRT):
         below ``max_cost``, or None.
 
         The drones at the landing may not jump to those of b's outgoing edge (to ``after``); at
-        the end of the path (no ``after``) they must allow b's static hold within that bound."""
+        the end of the path (no ``after``) they must allow b's static hold within that bound.
+        The extension's travel is not capped by max_extension: b's pose and the cost bound end it."""
         target = self.nodes[b].pose
         st = self.mech.state(self.nodes[a].pose)
         v_d = self.steer(st.q, target)
@@ -755,7 +758,7 @@ class ManifoldRRT(RRT):
                     return None  # the same motion for every mode: it touches or overlaps on the way
             size = len(self.nodes)
             added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True,
-                                      first=first, max_cost=max_cost)
+                                      first=first, max_cost=max_cost, reach=math.inf)
             ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
             if ok:
                 landing = self.nodes[added[-1]].drones.positions
