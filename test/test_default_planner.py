@@ -7,7 +7,7 @@ import pytest
 from uav_manip_planner import api, se2
 from uav_manip_planner.check import check_plan
 from uav_manip_planner.contacts import Contact
-from uav_manip_planner.manifold_planner import _carry_modes, _coarse_to_fine, _same_contact
+from uav_manip_planner.manifold_planner import _TOUCH, _carry_modes, _coarse_to_fine, _same_contact
 from uav_manip_planner.mechanics import Mechanics, PoseState
 from uav_manip_planner.planner import PLANNERS, Node
 
@@ -236,11 +236,11 @@ def test_a_shortcut_onto_the_goal_needs_its_static_hold():
     rrt, st, env, v_o = _slide_from_the_start()
     slide = rrt.extend_along(0, st, env, v_o, rrt.goal, "full")
     b, size = slide[2], len(rrt.nodes)
-    landed = rrt.connect(0, b, None)
+    landed = rrt.connect(0, rrt.nodes[b].pose, None)
     assert landed and np.array_equal(rrt.nodes[landed[-1]].pose, rrt.nodes[b].pose)
     rrt._truncate(size)
     rrt.mech.static_hold = lambda *args: None  # a goal nothing can hold
-    assert rrt.connect(0, b, None) is None and len(rrt.nodes) == size
+    assert rrt.connect(0, rrt.nodes[b].pose, None) is None and len(rrt.nodes) == size
 
 
 def test_the_goal_hold_is_within_the_drone_jump():
@@ -319,7 +319,7 @@ def test_a_shortcut_through_the_hill_is_refused_before_it_is_flown():
     assert not rrt._straight_free(st, rrt.steer(st.q, far))
     assert rrt._straight_free(st, rrt.steer(st.q, up))
     rrt.add_node(Node(far, 0, None, None, None, 1.0))
-    assert rrt.connect(0, 1, None) is None and len(rrt.nodes) == 2
+    assert rrt.connect(0, far, None) is None and len(rrt.nodes) == 2
     env = ("right-slide", "right-slide")
     slide = rrt.extend_along(0, st, env, rrt.mech.solve_velocity(st, env, rrt.steer(st.q, far)), far, "full")
     assert slide and se2.distance(rrt.nodes[slide[-1]].pose, far) > 0.5
@@ -424,7 +424,7 @@ def test_a_shortcut_flies_past_max_extension_to_its_target():
     far = sc.start + np.array([2.5, -0.3, 0.0])
     assert se2.distance(sc.start, far, opt.w_r) > 2 * opt.max_extension
     rrt.add_node(Node(far, 0, None, None, None, 100.0))
-    landed = rrt.connect(0, 1, None)
+    landed = rrt.connect(0, far, None)
     assert landed and np.array_equal(rrt.nodes[landed[-1]].pose, far)
     poses = [rrt.nodes[0].pose] + [rrt.nodes[i].pose for i in landed]
     steps = [se2.distance(a, b, opt.w_r) for a, b in zip(poses, poses[1:])]
@@ -436,3 +436,62 @@ def test_a_shortcut_flies_past_max_extension_to_its_target():
     search = rrt.extend_along(0, st, (), rrt.steer(st.q, far), far, "full")
     travelled = se2.distance(sc.start, rrt.nodes[search[-1]].pose, opt.w_r)
     assert opt.max_extension <= travelled < opt.max_extension + opt.translation_step + 1e-9
+
+
+def _off_level(x: float, turn: float) -> np.ndarray:
+    """The unit square resting on the table at x, turned by ``turn`` about its bottom right corner,
+    which is where a landing stops: just under _TOUCH above the table."""
+    gap = 0.999 * _TOUCH
+    corner = np.array([x + 0.5, gap])
+    return np.array([*(corner + se2.rotation(turn) @ (np.array([x, 0.5 + gap]) - corner)), turn])
+
+
+def test_a_shortcut_lands_level_then_turns_onto_a_pose_a_little_off_level():
+    """One cable holds the square in the air only level, so no direct shortcut reaches a resting
+    pose 0.004 rad off level (a corner within the contact margin). _connect_level lands level,
+    turned about the pose's deepest contact, then turns about that corner onto the pose; beyond
+    ``level_landing`` it does not try."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_with_single_drone", "5")
+    opt = PLANNERS["default"]
+    rrt = make_planner(sc, opt, sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    rest = _off_level(3.0, -0.004)
+    assert len(rrt.mech.state(rest).env) == 2  # both bottom corners: one touches, one 4 mm up
+    rrt.add_node(Node(rest, 0, None, None, None, 100.0))
+    assert rrt.connect(0, rest, None) is None and len(rrt.nodes) == 2
+    landed = rrt._connect_level(0, 1, None, float("inf"))
+    assert landed and se2.distance(rrt.nodes[landed[-1]].pose, rest) < 1e-9
+    poses = [rrt.nodes[i].pose for i in landed]
+    turning = [k for k, p in enumerate(poses) if abs(p[2]) > 1e-9]
+    assert turning == [len(poses) - 1]  # level all the way down, one turn at the end
+    touch = poses[-2]
+    assert abs(touch[2]) < 1e-9 and len(rrt.mech.state(touch).env) == 2  # landed level on both corners
+    corner = lambda q: q[:2] + se2.rotation(q[2]) @ np.array([0.5, -0.5])
+    assert np.linalg.norm(corner(touch) - corner(rest)) < 1e-9  # the turn keeps its corner
+    for i in landed:
+        n = rrt.nodes[i]
+        assert n.drones.valid and rrt.mech.static_hold(rrt.mech.state(n.pose)) is not None
+    rrt._truncate(1)
+    rrt.add_node(Node(_off_level(3.0, -2 * opt.level_landing), 0, None, None, None, 100.0))
+    assert rrt._connect_level(0, 1, None, float("inf")) is None and len(rrt.nodes) == 2
+
+
+def test_shortcut_targets_are_the_end_the_contact_events_then_halvings():
+    """From a waypoint, the shortcut pass tries the last waypoint, then the waypoints where the
+    contact count changes (the latest first: touch-downs, lift-offs), then halves the gap."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_with_single_drone", "5")
+    rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    poses = [np.array([1.0 + 0.2 * k, 2.5 - 0.15 * k, 0.0]) for k in range(1, 12)]  # in the air
+    poses += [_off_level(3.5 + 0.3 * k, 0.0) for k in range(7)]  # on the table from index 12
+    for p in poses:
+        rrt.add_node(Node(p, len(rrt.nodes) - 1, None, None, None, 1.0), allow_duplicate=True)
+    path = list(range(len(rrt.nodes)))
+    touch = 12
+    assert not rrt.mech.state(rrt.nodes[touch - 1].pose).env and rrt.mech.state(rrt.nodes[touch].pose).env
+    halving = [18, 9, 5, 3, 2]
+    assert rrt._shortcut_targets(path, 0) == [18, touch] + halving[1:]
+    plain = make_planner(sc, PLANNERS["default"].with_overrides(shortcut_events=False), sc.start, sc.goal,
+                         sc.goal_radius, 0, Mechanics(sc))
+    plain.nodes = rrt.nodes
+    assert plain._shortcut_targets(path, 0) == halving

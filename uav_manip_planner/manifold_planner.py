@@ -610,16 +610,13 @@ class ManifoldRRT(RRT):
         bound = self.nodes[path[-1]].cost
         reach = self.opt.event_radius * self.goal_radius
 
-        def contacts(i: int) -> int:
-            return len(self.mech.state(self.nodes[i].pose).env)
-
         def events(ids) -> list:
             """(goal distance, node) of the nodes among ids that qualify."""
             out = []
             for i in ids:
                 di, n = self.goal_distance(self.nodes[i].pose), self.nodes[i]
                 if di < reach and n.parent is not None and n.cost < bound and i not in self._goal_tried \
-                        and contacts(i) != contacts(n.parent):
+                        and self._contact_count(i) != self._contact_count(n.parent):
                     out.append((di, i))
             return out
         queue = events(int(i) for i in np.flatnonzero(se2.distances(self.poses, self.goal, self._goal_weight) < reach))
@@ -702,38 +699,78 @@ class ManifoldRRT(RRT):
         i = 0
         budget = self.opt.shortcut_tries * len(path)
         while i < len(path) - 2 and budget > 0 and not deadline():
-            j = len(path) - 1
             along = np.cumsum([0.0] + [se2.distance(self.nodes[a].pose, self.nodes[b].pose, self.opt.w_r)
                                        for a, b in zip(path, path[1:])])
-            while j > i + 1 and budget > 0:
+            for j in self._shortcut_targets(path, i):
+                if budget <= 0:
+                    break
                 if along[j] - along[i] < 1.05 * se2.distance(self.nodes[path[i]].pose, self.nodes[path[j]].pose,
                                                              self.opt.w_r):
-                    j = i + 1 + (j - i - 1) // 2
                     continue  # already (nearly) straight: nothing to gain
                 budget -= 1
                 size = len(self.nodes)
                 bound = self.nodes[path[j]].cost - 1e-12  # the new stretch must cost less than the old
-                new = self.connect(path[i], path[j], path[j + 1] if j + 1 < len(path) else None, bound)
+                after = path[j + 1] if j + 1 < len(path) else None
+                new = self.connect(path[i], self.nodes[path[j]].pose, after, bound)
+                if new is None and self.opt.level_landing:
+                    new = self._connect_level(path[i], path[j], after, bound)
                 if new is not None and self.nodes[new[-1]].cost < bound:
                     path = path[:i + 1] + self._splice(new, path[j]) + path[j + 1:]
                     break
                 self._truncate(size)  # a failed or dearer try leaves no trace in the tree
-                j = i + 1 + (j - i - 1) // 2
             i += 1
         return path
+
+    def _shortcut_targets(self, path: List[int], i: int) -> List[int]:
+        """Later waypoints to try from waypoint i: the last; with ``shortcut_events`` the path's
+        contact events (the contact count changes there: a touch-down, a lift-off), the latest
+        first; then by halving the gap."""
+        halving, j = [], len(path) - 1
+        while j > i + 1:
+            halving.append(j)
+            j = i + 1 + (j - i - 1) // 2
+        if not self.opt.shortcut_events:
+            return halving
+        events = [k for k in range(len(path) - 2, i + 1, -1)
+                  if self._contact_count(path[k]) != self._contact_count(path[k - 1]) and k not in halving]
+        return halving[:1] + events + halving[1:]
+
+    def _contact_count(self, i: int) -> int:
+        """The number of environment contacts at node i's pose."""
+        return len(self.mech.state(self.nodes[i].pose).env)
 
     def _truncate(self, size: int) -> None:
         del self.nodes[size:]
         del self._fails[size:]
 
-    def connect(self, a: int, b: int, after: Optional[int], max_cost: float = math.inf) -> Optional[List[int]]:
-        """Nodes of a direct extension from node a that lands exactly on node b's pose at a cost
+    def _connect_level(self, a: int, b: int, after: Optional[int], max_cost: float) -> Optional[List[int]]:
+        """A shortcut from node a in the air onto node b at rest whose angle is within
+        ``level_landing`` of a's: one cable cannot turn the object in the air, and a pose that
+        rests "level" can be a little off level (a corner within the contact margin). Land on b
+        turned about its deepest contact to a's angle, then turn about that contact onto b."""
+        qa, qb = self.nodes[a].pose, self.nodes[b].pose
+        turn = se2.angle_difference(qa[2], qb[2])
+        st_b = self.mech.state(qb)
+        if self.mech.state(qa).env or not st_b.env or turn == 0.0 or abs(turn) > self.opt.level_landing:
+            return None
+        pivot = qb[:2] + se2.rotation(qb[2]) @ max(st_b.env, key=lambda c: c.depth).point
+        landing = np.array([*(pivot + se2.rotation(turn) @ (qb[:2] - pivot)), qa[2]])
+        size = len(self.nodes)
+        first = self.connect(a, landing, None, max_cost)
+        rest = first and self.connect(first[-1], qb, after, max_cost)
+        if not rest:
+            self._truncate(size)
+            return None
+        return first + rest
+
+    def connect(self, a: int, target, after: Optional[int], max_cost: float = math.inf) -> Optional[List[int]]:
+        """Nodes of a direct extension from node a that lands exactly on pose target at a cost
         below ``max_cost``, or None.
 
-        The drones at the landing may not jump to those of b's outgoing edge (to ``after``); at
-        the end of the path (no ``after``) they must allow b's static hold within that bound.
-        The extension's travel is not capped by max_extension: b's pose and the cost bound end it."""
-        target = self.nodes[b].pose
+        The drones at the landing may not jump to those of the next edge (from target to node
+        ``after``); without ``after`` (the path's end) they must allow the target's static hold
+        within that bound. The extension's travel is not capped by max_extension: the target and
+        the cost bound end it."""
         st = self.mech.state(self.nodes[a].pose)
         v_d = self.steer(st.q, target)
         prev_att, prev_drones = self._edge_state(self.nodes[a], len(st.att))
