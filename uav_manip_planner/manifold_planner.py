@@ -694,8 +694,9 @@ class ManifoldRRT(RRT):
             c = best[k][c][1]
 
     def _shortcut(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
-        """From each waypoint i, try to land directly on a later waypoint j (the farthest first,
-        then halving the gap); keep the new stretch when it is cheaper."""
+        """From each waypoint i, try to land directly on a later waypoint j (in the order of
+        _shortcut_targets; from the air onto a pose at rest a little off level, by
+        _connect_level); keep the new stretch when it is cheaper."""
         i = 0
         budget = self.opt.shortcut_tries * len(path)
         while i < len(path) - 2 and budget > 0 and not deadline():
