@@ -267,8 +267,9 @@ def test_reduced_constraints_serve_any_objective():
 
 
 def test_memoised_results_equal_fresh_ones(surface):
-    """Mechanics memoises states, forces and velocity constraints by pose: a second query returns
-    what a fresh Mechanics computes, and a caller changing a returned force changes no memo."""
+    """Mechanics memoises states by pose, forces and velocity constraints by problem: a second
+    query returns what a fresh Mechanics computes, and a caller changing a returned force changes
+    no memo."""
     sc, m = surface
     q = [1.0, 0.5, 0.0]
     st = m.state(q)
@@ -300,6 +301,32 @@ def test_memoised_results_equal_fresh_ones(surface):
     for k in range(5):
         memo.put(k, k)
     assert [k in memo for k in range(5)] == [False, False, True, True, True]
+
+
+def test_translated_states_share_their_problems(surface):
+    """The force and velocity problems depend on the angle and the body-frame contacts, not on x
+    and y (mechanics.problem_key): the square resting at x = 1 and at x = 2.3 shares one key, and
+    the memoised forces of one hold the other (equilibrium residual, the modes' cones) as a fresh
+    Mechanics' do; a turned pose, or one with other contacts, has another key."""
+    sc, m = surface
+    a, b = m.state([1.0, 0.5, 0.0]), m.state([2.3, 0.5, 0.0])
+    assert a is not b and a.key == b.key and len(a.env) == 2
+    modes = ("fixed", "fixed", "strained", "strained")
+    lam_a = m.solve_forces(a, modes)
+    lam_b = m.solve_forces(b, modes)
+    fresh = mc.Mechanics(sc)
+    assert np.allclose(lam_b, fresh.solve_forces(fresh.state([2.3, 0.5, 0.0]), modes), atol=1e-9)
+    for st, lam in ((a, lam_a), (b, lam_b)):
+        assert np.allclose(residual(st, lam), 0.0, atol=1e-9)
+        A, bb, C, l = mc.force_constraints(st, modes)
+        assert (C @ lam - l).min() >= -1e-9
+    v_d = [0.3, 0.0, 0.0]
+    assert np.allclose(m.solve_velocity(b, ("right-slide", "right-slide"), v_d),
+                       fresh.solve_velocity(fresh.state([2.3, 0.5, 0.0]), ("right-slide", "right-slide"), v_d),
+                       atol=1e-9)
+    assert m.state([1.0, 0.5, 0.01]).key != a.key  # turned: another weight in the body frame
+    air = m.state([1.0, 2.0, 0.0])
+    assert not air.env and air.key != a.key and m.state([3.0, 2.5, 0.0]).key == air.key
 
 
 def test_loose_drone_clears_a_vertical_face():

@@ -120,11 +120,23 @@ class PoseState:
     G: np.ndarray
     F_e: np.ndarray
     max_depth: float
-    key: bytes = b""  # the pose's bytes: results at this state are memoised under it
+    key: bytes = b""  # what the force and velocity problems here depend on (problem_key): results are memoised under it
 
     @property
     def contacts(self) -> List[Contact]:
         return self.env + self.att
+
+
+def problem_key(q, env: Sequence[Contact]) -> bytes:
+    """The data of the force problem (3.20), the least-thrust objective and the velocity problem
+    (3.22)-(3.24) at pose q: the angle (F_e of (3.19) and the cable maps turn with it) and each
+    environment contact's body-frame point, normal and friction (G of (3.13)); the attachments
+    are the scenario's. Not x and y: poses one translation apart with the same contacts (a slide
+    on a flat surface, a carry through the air) pose the same problems. Rounded to 1e-9 (m, rad),
+    so the round-off of the contact detection does not tell them apart; a problem read for one
+    from the other is off by that much, far within the QP's FEASIBILITY_TOL."""
+    data = [float(q[2])] + [v for c in env for v in (*c.point, *c.normal, c.mu)]
+    return np.round(np.array(data), 9).tobytes()
 
 
 def _memoised(memo, state: PoseState, what: tuple, compute):
@@ -269,7 +281,7 @@ class Mechanics:
             cs = self.detector.detect(q)
             contacts = cs.contacts + self.att
             st = PoseState(q, cs.contacts, self.att, grasp_map(contacts), external_wrench(q, self.scenario),
-                           cs.max_depth, key)
+                           cs.max_depth, problem_key(q, cs.contacts))
             self._states.put(key, st)
         return st
 
