@@ -747,8 +747,9 @@ class ManifoldRRT(RRT):
     def _connect_level(self, a: int, b: int, after: Optional[int], max_cost: float) -> Optional[List[int]]:
         """A shortcut from node a in the air onto node b at rest whose angle is within
         ``level_landing`` of a's: one cable cannot turn the object in the air, and a pose that
-        rests "level" can be a little off level (a corner within the contact margin). Land on b
-        turned about its deepest contact to a's angle, then turn about that contact onto b."""
+        rests "level" can be a little off level (a corner within the contact margin), or b is the
+        first waypoint of a tipping from a level rest. Land on b turned about its deepest contact
+        to a's angle, then turn about that contact onto b."""
         qa, qb = self.nodes[a].pose, self.nodes[b].pose
         turn = se2.angle_difference(qa[2], qb[2])
         st_b = self.mech.state(qb)
