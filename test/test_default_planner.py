@@ -495,3 +495,27 @@ def test_shortcut_targets_are_the_end_the_contact_events_then_halvings():
                          sc.goal_radius, 0, Mechanics(sc))
     plain.nodes = rrt.nodes
     assert plain._shortcut_targets(path, 0) == halving
+
+
+def test_a_shortcut_onto_a_pose_just_past_one_step_takes_two_equal_steps():
+    """A turn onto a pose a little more than one ``step`` away: in steps of ``step`` the last one is
+    a sliver, whose separating corner moves less than the velocity problem's margin, and the
+    attempt fails; with ``even_steps`` it lands in two equal steps, the corner it turns on held."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("square_with_single_drone", "2")
+    rest = _off_level(1.0, 0.0)
+    target = _off_level(1.0, -0.0884)  # one step turns the square 0.0879 rad about its corner
+    opt = PLANNERS["default"]
+    assert opt.step < se2.distance(rest, target, opt.w_r) < 1.01 * opt.step
+    found = {}
+    for even in (True, False):
+        rrt = make_planner(sc, opt.with_overrides(even_steps=even), rest, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+        found[even] = rrt.connect(0, target, None)
+        if even:
+            poses = [rest] + [rrt.nodes[i].pose for i in found[even]]
+    assert found[False] is None and found[True] and len(found[True]) == 2
+    assert se2.distance(poses[-1], target, opt.w_r) < 1e-9
+    steps = [se2.distance(a, b, opt.w_r) for a, b in zip(poses, poses[1:])]
+    assert steps[0] == pytest.approx(steps[1], rel=1e-6) and max(steps) <= opt.step
+    corner = lambda q: q[:2] + se2.rotation(q[2]) @ np.array([0.5, -0.5])
+    assert all(np.linalg.norm(corner(p) - corner(rest)) < 1e-9 for p in poses)

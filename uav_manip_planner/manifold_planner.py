@@ -422,12 +422,14 @@ class ManifoldRRT(RRT):
 
     def extend_along(self, i_from: int, st: PoseState, env_modes: Tuple[str, ...], v_o, target,
                      kind: str, deadline=None, allow_duplicate: bool = False,
-                     first=None, max_cost: float = math.inf, reach: Optional[float] = None) -> List[int]:
+                     first=None, max_cost: float = math.inf, reach: Optional[float] = None,
+                     even: bool = False) -> List[int]:
         """Follow one environment mode from node i_from towards target; return the nodes added.
 
         ``first``: the forces already found for the first step (modes, lambda, drones). The
         extension stops before a node whose cost would reach ``max_cost``, and after ``reach`` of
-        travel (default: goal_extension towards the goal, max_extension elsewhere)."""
+        travel (default: goal_extension towards the goal, max_extension elsewhere). ``even``:
+        steps of equal length, at most a step each, onto the target (a shortcut's landing)."""
         added: List[int] = []
         parent = i_from
         prev_att, prev_drones = self._edge_state(self.nodes[i_from], len(st.att))
@@ -465,7 +467,10 @@ class ManifoldRRT(RRT):
                 prev_drones = self.nodes[parent].drones.positions
             modes, lam, ds, _ = chosen
             length = self.twist_norm(v_o)
-            dt = min(self.opt.vb_time if motion is None else motion[1], self._step_time(v_o))
+            if even and motion is None:  # equal steps onto the target: no sliver of a last step
+                dt = self.opt.vb_time / math.ceil(self.opt.vb_time / self._step_time(v_o) - 1e-9)
+            else:
+                dt = min(self.opt.vb_time if motion is None else motion[1], self._step_time(v_o))
             event, clear = self._scan(st, v_o, dt)
             if not clear:
                 break
@@ -797,7 +802,8 @@ class ManifoldRRT(RRT):
                     return None  # the same motion for every mode: it touches or overlaps on the way
             size = len(self.nodes)
             added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True,
-                                      first=first, max_cost=max_cost, reach=math.inf)
+                                      first=first, max_cost=max_cost, reach=math.inf,
+                                      even=self.opt.even_steps)
             ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
             if ok:
                 landing = self.nodes[added[-1]].drones.positions

@@ -78,6 +78,7 @@ class PlannerOptions:
     event_radius: float = math.inf
     level_landing: float = 0.0
     shortcut_events: bool = False
+    even_steps: bool = False
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         unknown = set(kw) - set(self.__dataclass_fields__)
@@ -97,7 +98,7 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               contact_samples=1.0, lighten=True, switch_cost=2.0, goal_w_r=2.0,
                               stick_preference=0.5, stick_merge=2e-3, translation_step=0.3,
                               merge_radius=0.02, event_goals=20, event_radius=3.0,
-                              shortcut_events=True, level_landing=0.1),
+                              shortcut_events=True, level_landing=0.1, even_steps=True),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (manifold_planner.ManifoldRRT.quasi_dynamic_step).
