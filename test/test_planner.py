@@ -83,6 +83,23 @@ def test_bad_requests_are_refused_with_the_reason():
         api.plan("square_on_surface", "1", planner="fast")
 
 
+@pytest.mark.parametrize("option,value,why", [
+    ("level_landing", "0.1", "must be a number"), ("max_nodes", 2.5, "must be a whole number"),
+    ("shortcut", 1, "must be true or false"), ("step", math.nan, "not NaN"),
+    ("qp_backend", 3, "must be a string"), ("max_nodes", True, "must be a number"),
+    ("no_such_option", 1, "unknown")])
+def test_bad_planner_options_are_refused_with_the_reason(option, value, why):
+    with pytest.raises(ValueError, match=f"{option}.*{why}"):
+        api.planner_options("default", **{option: value})
+
+
+def test_planner_options_of_the_right_kind_are_taken():
+    opts = api.planner_options("default", max_nodes=np.int64(300), step=np.float64(0.1), goal_w_r=None,
+                               max_drone_jump=math.inf, shortcut=False, qp_backend="proxsuite")
+    assert (opts.max_nodes, opts.step, opts.goal_w_r, opts.shortcut) == (300, 0.1, None, False)
+    assert api.planner_options("report", step=1).step == 1  # a whole number is a number
+
+
 def test_dijkstra_finds_the_tree_path():
     nodes = [Node(np.zeros(3), None), Node(np.zeros(3), 0, cost=1.0), Node(np.zeros(3), 1, cost=2.0),
              Node(np.zeros(3), 0, cost=0.5), Node(np.zeros(3), 3, cost=3.0)]

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import numbers
 import time
 from dataclasses import dataclass, field, replace
 from typing import Callable, Dict, List, Optional, Tuple
@@ -81,10 +82,34 @@ class PlannerOptions:
     even_steps: bool = False
 
     def with_overrides(self, **kw) -> "PlannerOptions":
-        unknown = set(kw) - set(self.__dataclass_fields__)
+        """A copy with the given options; ValueError naming the option, the value and why, for an
+        unknown option or a value of the wrong kind (a bool, a whole number, a number that is not
+        NaN, a string, or for goal_w_r also None)."""
+        unknown = sorted(set(kw) - set(self.__dataclass_fields__))
         if unknown:
-            raise ValueError(f"planner options: unknown {sorted(unknown)}")
+            raise ValueError(f"planner option {unknown[0]}: unknown (known: {', '.join(sorted(self.__dataclass_fields__))})")
+        for name, value in kw.items():
+            problem = _option_problem(self.__dataclass_fields__[name].type, value)
+            if problem:
+                raise ValueError(f"planner option {name}: {value!r}: {problem}")
         return replace(self, **kw)
+
+
+def _option_problem(kind: str, value) -> Optional[str]:
+    """Why value does not fit an option of the annotated kind, or None."""
+    if kind == "bool":
+        return None if isinstance(value, bool) else "must be true or false"
+    if kind == "str":
+        return None if isinstance(value, str) else "must be a string"
+    if kind == "Optional[float]" and value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return "must be a number"
+    if kind == "int" and not isinstance(value, numbers.Integral):
+        return "must be a whole number"
+    if math.isnan(value):
+        return "must be a number, not NaN"
+    return None
 
 
 PLANNERS: Dict[str, PlannerOptions] = {
