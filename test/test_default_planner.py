@@ -308,8 +308,9 @@ def test_coarse_to_fine_probes_every_interior_point_once(k):
 
 def test_a_shortcut_through_the_hill_is_refused_before_it_is_flown():
     """The shortcut pass's geometric check: from the start of square_over_hill 1 the straight
-    motion along the ground to the far side passes through the hill (refused: connect adds no
-    node and the extension along it cannot land there either), the one up into the air is free."""
+    motion along the ground to the far side passes through the hill (refused by the first
+    probes, before any QP: connect adds no node, and the extension along it cannot land there
+    either), the one up into the air is free."""
     from uav_manip_planner.planner import make_planner
     sc = api.load_scenario("square_over_hill", "1")
     rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
@@ -319,7 +320,9 @@ def test_a_shortcut_through_the_hill_is_refused_before_it_is_flown():
     assert not rrt._straight_free(st, rrt.steer(st.q, far))
     assert rrt._straight_free(st, rrt.steer(st.q, up))
     rrt.add_node(Node(far, 0, None, None, None, 1.0))
+    solves = rrt.mech.solver.stats.solves
     assert rrt.connect(0, far, None) is None and len(rrt.nodes) == 2
+    assert rrt.mech.solver.stats.solves == solves  # refused by its first probes, before any QP
     env = ("right-slide", "right-slide")
     slide = rrt.extend_along(0, st, env, rrt.mech.solve_velocity(st, env, rrt.steer(st.q, far)), far, "full")
     assert slide and se2.distance(rrt.nodes[slide[-1]].pose, far) > 0.5

@@ -94,6 +94,7 @@ from .scenario import ATT_MODES, ENV_MODES
 _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
 _TOUCH = 1e-5
+_QUICK_PROBES = 3
 
 
 class ManifoldRRT(RRT):
@@ -781,6 +782,8 @@ class ManifoldRRT(RRT):
         st = self.mech.state(self.nodes[a].pose)
         v_d = self.steer(st.q, target)
         prev_att, prev_drones = self._edge_state(self.nodes[a], len(st.att))
+        if not self._straight_free(st, v_d, probes=_QUICK_PROBES):
+            return None  # the same motion for every mode: it touches or overlaps on the way
         free = False  # the motion's geometry checked
         admitted = mc.modes_admitting(st, v_d)
         for env_modes in self.env_mode_list(st):
@@ -816,13 +819,13 @@ class ManifoldRRT(RRT):
             self._truncate(size)
         return None
 
-    def _straight_free(self, st: PoseState, v) -> bool:
+    def _straight_free(self, st: PoseState, v, probes: Optional[int] = None) -> bool:
         """Whether the motion st.q exp(t v), 0 < t < vb_time, probed every ``collision_substep``
-        in the order of _coarse_to_fine, stays in the bounds, within max_penetration and touches
-        no contact that st does not have. A motion that fails this cannot land on its end: the
-        extension would stop at the overlap or the contact event."""
+        in the order of _coarse_to_fine (only its first ``probes``, if given), stays in the bounds,
+        within max_penetration and touches no contact that st does not have. A motion that fails
+        this cannot land on its end: the extension would stop at the overlap or the contact event."""
         k = int(math.ceil(self.twist_norm(v) * self.opt.vb_time / self.opt.collision_substep))
-        for i in _coarse_to_fine(k):
+        for i in _coarse_to_fine(k)[:probes]:
             q = se2.integrate(st.q, v, self.opt.vb_time * i / k)
             if not self.in_bounds(q):
                 return False
