@@ -120,7 +120,7 @@ class PoseState:
     G: np.ndarray
     F_e: np.ndarray
     max_depth: float
-    key: bytes = b""  # what the force and velocity problems here depend on (problem_key): results are memoised under it
+    key: bytes = b""  # problem_key(q, env): the force and velocity results here are memoised under it
 
     @property
     def contacts(self) -> List[Contact]:

@@ -87,7 +87,8 @@ class PlannerOptions:
         NaN, a string, or for goal_w_r also None)."""
         unknown = sorted(set(kw) - set(self.__dataclass_fields__))
         if unknown:
-            raise ValueError(f"planner option {unknown[0]}: unknown (known: {', '.join(sorted(self.__dataclass_fields__))})")
+            known = ", ".join(sorted(self.__dataclass_fields__))
+            raise ValueError(f"planner option {unknown[0]}: unknown (known: {known})")
         for name, value in kw.items():
             problem = _option_problem(self.__dataclass_fields__[name].type, value)
             if problem:
