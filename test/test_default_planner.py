@@ -38,7 +38,8 @@ def test_single_drone_carried_level_then_tipped():
     airborne = [w for w in r.document["waypoints"]
                 if all(c["mode"] == "separate" for c in w["contacts"] if c["type"] == "environment")]
     assert airborne and all(abs(w["object_pose"][2]) < 1e-6 for w in airborne)
-    assert any(abs(w["object_pose"][2]) > 1.5 for w in r.document["waypoints"])  # tipped
+    last = r.document["waypoints"][-1]["object_pose"]  # tipped onto its right face (goal angle -pi/2)
+    assert abs(last[2] - r.scenario.goal[2]) < r.scenario.goal_radius
 
 
 def test_sliding_instead_of_lifting_on_the_rugged_surface():

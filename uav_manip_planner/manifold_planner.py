@@ -95,6 +95,7 @@ _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
 _TOUCH = 1e-5
 _QUICK_PROBES = 3
+_EVENT_BISECTIONS = 12  # halvings of a probe interval that finds a contact event
 
 
 class ManifoldRRT(RRT):
@@ -562,7 +563,7 @@ class ManifoldRRT(RRT):
             hi = dt_max * i / k
             new, depth = probe(hi)
             if new:
-                for _ in range(20):
+                for _ in range(_EVENT_BISECTIONS):
                     mid = 0.5 * (lo + hi)
                     lo, hi = (lo, mid) if probe(mid)[0] else (mid, hi)
                 return hi, probe(hi)[1] <= self.sc.max_penetration
