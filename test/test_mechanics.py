@@ -91,6 +91,12 @@ def test_sat_depth_of_convex_polygons():
     assert sat_depth(square, square[::-1] + [0.5, 0.0]) == pytest.approx(0.5)  # either orientation
     turned = (square - 0.5) @ se2.rotation(math.pi / 4).T + [0.5, 1.0 + math.sqrt(0.5) - 0.1]
     assert sat_depth(square, turned) == pytest.approx(0.1)  # a corner 0.1 into a face
+    # the detector's way: body-frame normals turned with the object, the environment's kept
+    from uav_manip_planner.contacts import edge_normals
+    body = square - 0.5
+    r = se2.rotation(math.pi / 4)
+    axes = np.vstack([edge_normals(body) @ r.T, edge_normals(square)])
+    assert sat_depth(turned, square, axes) == pytest.approx(sat_depth(turned, square)) == pytest.approx(0.1)
 
 
 def residual(st, lam):

@@ -70,6 +70,8 @@ class ContactDetector:
         self._check_depth = min(margin, scenario.max_penetration)
         self._object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]
         self._env_polys = [np.asarray(shape.vertices, float) for shape in scenario.environment]
+        self._object_normals = [edge_normals(p) for p in self._object_polys]  # body frame
+        self._env_normals = [edge_normals(p) for p in self._env_polys]
 
     def detect(self, q) -> ContactSet:
         """Environment contacts (body frame) and maximum overlap depth at pose q. The last
@@ -106,8 +108,10 @@ class ContactDetector:
                         # least overlap over their edge normals (separating axes), never more. Up to
                         # the margin or the scenario's tolerance, pymunk's depth stands.
                         if sat is None:
-                            world = self._object_polys[k] @ rotation(th).T + (x, y)
-                            sat = sat_depth(world, self._env_polys[idx])
+                            r_t = rotation(th).T
+                            world = self._object_polys[k] @ r_t + (x, y)
+                            axes = np.vstack([self._object_normals[k] @ r_t, self._env_normals[idx]])
+                            sat = sat_depth(world, self._env_polys[idx], axes)
                         depth = min(depth, sat)
                     max_depth = max(max_depth, depth)
                     px, py = pt.point_a.x + self.margin * nx, pt.point_a.y + self.margin * ny
@@ -149,19 +153,21 @@ class ContactDetector:
         return any(h.contains(px, py, 1e-9) for h in self._halfplanes)
 
 
-def sat_depth(a: np.ndarray, b: np.ndarray) -> float:
+def edge_normals(poly: np.ndarray) -> np.ndarray:
+    """Unit normals of a polygon's edges, (k, 2) (their sign follows the vertex order)."""
+    edges = np.roll(poly, -1, axis=0) - poly
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+    return normals / np.linalg.norm(normals, axis=1)[:, None]
+
+
+def sat_depth(a: np.ndarray, b: np.ndarray, axes: Optional[np.ndarray] = None) -> float:
     """Penetration depth of two convex polygons (vertices (k, 2), either orientation): the least
     overlap of their projections over the edge normals of both (separating axis theorem); negative
-    when an axis separates them."""
-    best = math.inf
-    for poly in (a, b):
-        edges = np.roll(poly, -1, axis=0) - poly
-        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-        normals /= np.linalg.norm(normals, axis=1)[:, None]
-        pa, pb = a @ normals.T, b @ normals.T
-        overlap = np.minimum(pa.max(axis=0) - pb.min(axis=0), pb.max(axis=0) - pa.min(axis=0))
-        best = min(best, float(overlap.min()))
-    return best
+    when an axis separates them. ``axes``: those normals, when the caller has them."""
+    if axes is None:
+        axes = np.vstack([edge_normals(a), edge_normals(b)])
+    pa, pb = a @ axes.T, b @ axes.T
+    return float(np.minimum(pa.max(axis=0) - pb.min(axis=0), pb.max(axis=0) - pa.min(axis=0)).min())
 
 
 def _upper_hull_at(pts: np.ndarray, x: float) -> Optional[float]:
