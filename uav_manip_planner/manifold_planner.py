@@ -94,7 +94,7 @@ from .scenario import ATT_MODES, ENV_MODES
 _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
 _TOUCH = 1e-5
-_QUICK_PROBES = 3
+_QUICK_PROBES = 3  # motion probes of a shortcut attempt before its first step is checked
 _EVENT_BISECTIONS = 12  # halvings of a probe interval that finds a contact event
 
 
