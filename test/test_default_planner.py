@@ -494,11 +494,11 @@ def test_shortcut_targets_are_the_end_the_contact_events_then_halvings():
     touch = 12
     assert not rrt.mech.state(rrt.nodes[touch - 1].pose).env and rrt.mech.state(rrt.nodes[touch].pose).env
     halving = [18, 9, 5, 3, 2]
-    assert rrt._shortcut_targets(path, 0) == [18, touch] + halving[1:]
+    assert rrt._shortcut_targets(len(path), 0, rrt._path_profile(path)[1]) == [18, touch] + halving[1:]
     plain = make_planner(sc, PLANNERS["default"].with_overrides(shortcut_events=False), sc.start, sc.goal,
                          sc.goal_radius, 0, Mechanics(sc))
     plain.nodes = rrt.nodes
-    assert plain._shortcut_targets(path, 0) == halving
+    assert plain._shortcut_targets(len(path), 0, plain._path_profile(path)[1]) == halving
 
 
 def test_a_shortcut_onto_a_pose_just_past_one_step_takes_two_equal_steps():

@@ -706,10 +706,9 @@ class ManifoldRRT(RRT):
         _connect_level); keep the new stretch when it is cheaper."""
         i = 0
         budget = self.opt.shortcut_tries * len(path)
+        along, events = self._path_profile(path)
         while i < len(path) - 2 and budget > 0 and not deadline():
-            along = np.cumsum([0.0] + [se2.distance(self.nodes[a].pose, self.nodes[b].pose, self.opt.w_r)
-                                       for a, b in zip(path, path[1:])])
-            for j in self._shortcut_targets(path, i):
+            for j in self._shortcut_targets(len(path), i, events):
                 if budget <= 0:
                     break
                 if along[j] - along[i] < 1.05 * se2.distance(self.nodes[path[i]].pose, self.nodes[path[j]].pose,
@@ -724,24 +723,32 @@ class ManifoldRRT(RRT):
                     new = self._connect_level(path[i], path[j], after, bound)
                 if new is not None and self.nodes[new[-1]].cost < bound:
                     path = path[:i + 1] + self._splice(new, path[j]) + path[j + 1:]
+                    along, events = self._path_profile(path)
                     break
                 self._truncate(size)  # a failed or dearer try leaves no trace in the tree
             i += 1
         return path
 
-    def _shortcut_targets(self, path: List[int], i: int) -> List[int]:
-        """Later waypoints to try from waypoint i: the last; with ``shortcut_events`` the path's
-        contact events (the contact count changes there: a touch-down, a lift-off), the latest
-        first; then by halving the gap."""
-        halving, j = [], len(path) - 1
+    def _path_profile(self, path: List[int]) -> Tuple[np.ndarray, List[int]]:
+        """The path's length (3.9) up to each waypoint, and (with ``shortcut_events``) its contact
+        events: the waypoints where the contact count changes (a touch-down, a lift-off)."""
+        along = np.cumsum([0.0] + [se2.distance(self.nodes[a].pose, self.nodes[b].pose, self.opt.w_r)
+                                   for a, b in zip(path, path[1:])])
+        if not self.opt.shortcut_events:
+            return along, []
+        counts = [self._contact_count(k) for k in path]
+        return along, [k for k in range(1, len(path)) if counts[k] != counts[k - 1]]
+
+    @staticmethod
+    def _shortcut_targets(n: int, i: int, events: Sequence[int]) -> List[int]:
+        """Later waypoints of an n-waypoint path to try from waypoint i: the last, then the
+        contact events between (the latest first), then by halving the gap."""
+        halving, j = [], n - 1
         while j > i + 1:
             halving.append(j)
             j = i + 1 + (j - i - 1) // 2
-        if not self.opt.shortcut_events:
-            return halving
-        events = [k for k in range(len(path) - 2, i + 1, -1)
-                  if self._contact_count(path[k]) != self._contact_count(path[k - 1]) and k not in halving]
-        return halving[:1] + events + halving[1:]
+        later = [k for k in reversed(events) if i + 1 < k < n - 1 and k not in halving]
+        return halving[:1] + later + halving[1:]
 
     def _contact_count(self, i: int) -> int:
         """The number of environment contacts at node i's pose."""
@@ -783,7 +790,7 @@ class ManifoldRRT(RRT):
         st = self.mech.state(self.nodes[a].pose)
         v_d = self.steer(st.q, target)
         prev_att, prev_drones = self._edge_state(self.nodes[a], len(st.att))
-        if not self._straight_free(st, v_d, probes=_QUICK_PROBES):
+        if not self._straight_free(st, v_d, stop=_QUICK_PROBES):
             return None  # the same motion for every mode: it touches or overlaps on the way
         free = False  # the motion's geometry checked
         admitted = mc.modes_admitting(st, v_d)
@@ -801,7 +808,7 @@ class ManifoldRRT(RRT):
                 if self.check_validity(q1) is None:
                     return None  # the same first pose for every mode, and no equilibrium there
             if not free:
-                free = self._straight_free(st, v_d)
+                free = self._straight_free(st, v_d, start=_QUICK_PROBES)
                 if not free:
                     return None  # the same motion for every mode: it touches or overlaps on the way
             size = len(self.nodes)
@@ -820,13 +827,13 @@ class ManifoldRRT(RRT):
             self._truncate(size)
         return None
 
-    def _straight_free(self, st: PoseState, v, probes: Optional[int] = None) -> bool:
+    def _straight_free(self, st: PoseState, v, start: int = 0, stop: Optional[int] = None) -> bool:
         """Whether the motion st.q exp(t v), 0 < t < vb_time, probed every ``collision_substep``
-        in the order of _coarse_to_fine (only its first ``probes``, if given), stays in the bounds,
+        in the order of _coarse_to_fine (its probes start to stop), stays in the bounds,
         within max_penetration and touches no contact that st does not have. A motion that fails
         this cannot land on its end: the extension would stop at the overlap or the contact event."""
         k = int(math.ceil(self.twist_norm(v) * self.opt.vb_time / self.opt.collision_substep))
-        for i in _coarse_to_fine(k)[:probes]:
+        for i in _coarse_to_fine(k)[start:stop]:
             q = se2.integrate(st.q, v, self.opt.vb_time * i / k)
             if not self.in_bounds(q):
                 return False
