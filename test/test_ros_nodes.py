@@ -206,10 +206,10 @@ class Client:
             self.node.destroy_subscription(sub)
         return got
 
-    def plan(self, service, start, goal, tolerance=0.0, frame="world", timeout=30.0):
+    def plan(self, service, start, goal, tolerance=0.0, frame="world", timeout=30.0, node=NODE):
         req = GetPlan.Request(start=cv.pose_stamped_to_msg(start, frame), goal=cv.pose_stamped_to_msg(goal, frame),
                               tolerance=float(tolerance))
-        return self.call(GetPlan, f"{NODE}/{service}", req, timeout).plan
+        return self.call(GetPlan, f"{node}/{service}", req, timeout).plan
 
     def get_params(self, names, node=NODE, timeout=5.0):
         res = self.call(GetParameters, f"{node}/get_parameters", GetParameters.Request(names=names), timeout)
@@ -682,3 +682,44 @@ def test_two_drone_paths_follow_the_document(ros_env, monkeypatch):
         node.stop()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+WALLED = REPO / "test" / "data" / "walled.yaml"   # a wall taller than the bounds: no plan across it
+
+
+def test_failed_plans_do_not_spoil_later_ones(ros_env, client, tmp_path):
+    """One node, fail, succeed, fail, succeed: each answered rightly; a failure's status says "no plan"
+    (never a planner error), and ~/object_path carries each answer (empty after a failure)."""
+    name = "/walled_planner"
+    node = NodeProcess(ros_env, "planner_node", ["--ros-args", "--params-file", str(PARAMS), "-r",
+                                                 "__node:=walled_planner", "-p", f"scenario:={WALLED}",
+                                                 "-p", "variant:=1", "-p", "time_limit:=1.0"], tmp_path, "walled")
+    try:
+        client.wait_service(GetPlan, f"{name}/plan")
+        statuses, paths = [], []
+        subs = [client.node.create_subscription(DiagnosticStatus, f"{name}/status", statuses.append,
+                                                common.latched_qos(100)),
+                client.node.create_subscription(Path, f"{name}/object_path", paths.append, common.latched_qos())]
+        start = (0.5, 0.5, 0.0)
+        across, near = (4.5, 0.5, 0.0), (1.2, 0.5, 0.0)
+        requests = [(across, False), (near, True), (across + np.array([0.3, 0.0, 0.0]), False),
+                    (near + np.array([0.1, 0.0, 0.0]), True)]
+        for k, (goal, solvable) in enumerate(requests):
+            path = client.plan("plan", start, goal, timeout=30.0, node=name)
+            assert (len(path.poses) > 0) == solvable, (k, node.text())
+            assert client.spin_until(lambda: sum(_status_values(s).get("state") == "done" for s in statuses) > k,
+                                     5.0)
+            done = [s for s in statuses if _status_values(s).get("state") == "done"][k]
+            v = _status_values(done)
+            assert v["success"] == str(solvable), (k, done.message)
+            assert ("plan found" if solvable else "no plan") in done.message, done.message
+            assert "error" not in done.message, done.message
+            assert client.spin_until(lambda: len(paths) > k, 5.0)
+            assert len(paths[k].poses) == len(path.poses), k
+        assert not any(s.level == DiagnosticStatus.ERROR for s in statuses), [s.message for s in statuses]
+        for sub in subs:
+            client.node.destroy_subscription(sub)
+        assert node.alive()
+        assert "severity" not in node.text()
+    finally:
+        node.stop()

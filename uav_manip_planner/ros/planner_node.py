@@ -480,20 +480,15 @@ class PlannerNode(Node):
             "request": job.request_text,
         }
         level = OK if result.success else WARN
-        self._object_path_pub.publish(object_path)
-        for tok, path in drone_paths.items():
-            pub = self._drone_publishers.get(tok)
-            if pub is not None:
-                pub.publish(path)
         try:
-            self._plan_markers_pub.publish(cv.plan_markers(doc if result.success else
-                                                           {"request": doc.get("request", {}),
-                                                            "object": doc.get("object", {})},
-                                                           s.frame_id, t0_ns, s.waypoint_period))
-            self._tree_markers_pub.publish(cv.tree_markers(result.tree or {}, s.frame_id, t0_ns))
+            markers = (cv.plan_markers(doc if result.success else
+                                       {"request": doc.get("request", {}), "object": doc.get("object", {})},
+                                       s.frame_id, t0_ns, s.waypoint_period),
+                       cv.tree_markers(result.tree or {}, s.frame_id, t0_ns))
         except Exception as exc:  # noqa: BLE001 - markers are a view; the answer stands
             log.error(f"request {job.request_id}: markers failed: {exc}")
             values["markers_error"] = str(exc)
+            markers = None
         if s.record_dir:
             self._record(job, result, values)
             if "record_error" in values:
@@ -501,8 +496,21 @@ class PlannerNode(Node):
         message = f"request {job.request_id}: {'plan found' if result.success else 'no plan'}: {result.reason}"
         if "record_error" in values:
             message += f" (MCAP log failed: {values['record_error']})"
-        (log.info if result.success else log.warn)(
-            f"{message} ({values['tree_nodes']} nodes, {len(waypoints)} waypoints, {wall:.2f} s)")
+        line = f"{message} ({values['tree_nodes']} nodes, {len(waypoints)} waypoints, {wall:.2f} s)"
+        # rclpy fixes a call site's severity at its first call: one site per severity
+        if result.success:
+            log.info(line)
+        else:
+            log.warning(line)
+        # the topics carry what the answer says: this plan, or an empty path for no plan
+        self._object_path_pub.publish(object_path)
+        for tok, path in drone_paths.items():
+            pub = self._drone_publishers.get(tok)
+            if pub is not None:
+                pub.publish(path)
+        if markers is not None:
+            self._plan_markers_pub.publish(markers[0])
+            self._tree_markers_pub.publish(markers[1])
         self._publish_status(level, message, values)
         return Outcome(job.request_id, bool(result.success), result.reason, object_path, drone_paths, level,
                        values)
