@@ -17,7 +17,8 @@ EXPECTED = {
 
 
 def test_every_report_variant_is_there_and_loads():
-    assert set(list_variants()) == EXPECTED
+    assert set(list_variants("report")) == EXPECTED
+    assert EXPECTED <= set(list_variants())
     for name, variant in EXPECTED:
         sc = load_scenario(name, variant)
         assert sc.name == name and sc.variant == variant
@@ -108,3 +109,39 @@ def test_halfplanes_agree_with_point_in_polygon():
     for p in rng.uniform([2.0, -0.5], [4.5, 1.5], size=(500, 2)):
         for tol in (0.0, 0.1):
             assert h.contains(p[0], p[1], tol) == sc_mod.point_in_polygon(p, poly, tol)
+
+
+def test_a_scenario_anywhere_uses_the_package_library_and_its_own(tmp_path):
+    """A file outside scenarios/ names the package's environments, objects and drone models; a
+    library.yaml beside it adds entries and overrides the package's by name."""
+    body = textwrap.dedent("""
+        name: elsewhere
+        environment: plain_surface
+        object: {OBJECT}
+        drones:
+          - {name: d0, model: standard, attachment: [0.0, 0.5]}
+        bounds: {x: [-1, 5], y: [0, 3]}
+        variants:
+          "1": {start: [0.5, 0.5, 0.0], goal: [2.0, 0.5, 0.0]}
+        """)
+    path = tmp_path / "elsewhere.yaml"
+    path.write_text(body.replace("{OBJECT}", "square"))
+    sc = load_scenario(str(path), "1")
+    package = load_scenario("square_on_surface", "1")
+    assert sc.environment_name == "plain_surface"
+    np.testing.assert_allclose(sc.environment[0].vertices, package.environment[0].vertices)
+    assert sc.drones[0].max_thrust == package.drones[0].max_thrust
+    # a library beside the file: a new object, and the package's drone model overridden
+    (tmp_path / "library.yaml").write_text(textwrap.dedent("""
+        objects:
+          brick: {mass: 2.0, friction: 0.8, polygons: [[[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]]]}
+        drone_models:
+          standard: {mass: 0.7, max_thrust: 25.0, max_tilt: 0.6, cable_length: 1.2}
+        """))
+    path.write_text(body.replace("{OBJECT}", "brick").replace("[0.0, 0.5]", "[0.0, 0.2]"))
+    sc = load_scenario(str(path), "1")
+    assert sc.obj.mass == 2.0 and sc.drones[0].max_thrust == 25.0 and sc.drones[0].cable_length == 1.2
+    assert sc.environment_name == "plain_surface"  # still the package's
+    path.write_text(body.replace("{OBJECT}", "no_such_object"))
+    with pytest.raises(ScenarioError, match=r"no_such_object.*known: .*brick.*square"):
+        load_scenario(str(path), "1")

@@ -78,42 +78,74 @@ class Scenario:
     options: Dict[str, Any] = field(default_factory=dict)
 
 
+#: The scenario suites: the report's chapter 5 (files in a scenario folder itself) and the new worlds
+#: beyond it (files in its ``worlds/`` subfolder). Names are unique across suites.
+SUITES = {"report": "", "worlds": "worlds"}
+LIBRARY = "library.yaml"
+LIBRARY_SECTIONS = ("environments", "objects", "drone_models")
+
+
 def scenario_dirs() -> List[str]:
     """Folders searched for scenario names: $UAV_MANIP_SCENARIOS, the source tree, the installed share."""
     dirs = []
     env = os.environ.get("UAV_MANIP_SCENARIOS")
     if env:
         dirs.extend(env.split(os.pathsep))
-    here = os.path.dirname(os.path.abspath(__file__))
-    dirs.append(os.path.join(os.path.dirname(here), "scenarios"))
-    import sys
-    dirs.append(os.path.join(sys.prefix, "share", "uav_manip_planner", "scenarios"))
-    try:  # a sourced ROS workspace
-        for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-            if prefix:
-                dirs.append(os.path.join(prefix, "share", "uav_manip_planner", "scenarios"))
-    except Exception:  # pragma: no cover - environment without the variable
-        pass
+    dirs.extend(_package_dirs())
     return [d for d in dirs if os.path.isdir(d)]
 
 
-def _scenario_files() -> Dict[str, str]:
-    found: Dict[str, str] = {}
+def _package_dirs() -> List[str]:
+    """The package's own scenario folders: the source tree, the installed share, a sourced ROS workspace."""
+    import sys
+    here = os.path.dirname(os.path.abspath(__file__))
+    dirs = [os.path.join(os.path.dirname(here), "scenarios"),
+            os.path.join(sys.prefix, "share", "uav_manip_planner", "scenarios")]
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix:
+            dirs.append(os.path.join(prefix, "share", "uav_manip_planner", "scenarios"))
+    return [d for d in dirs if os.path.isdir(d)]
+
+
+def package_library_path() -> Optional[str]:
+    """The package's library.yaml (named environments, objects and drone models), or None."""
+    return next((os.path.join(d, LIBRARY) for d in _package_dirs() if os.path.isfile(os.path.join(d, LIBRARY))),
+                None)
+
+
+def _scenario_files() -> Dict[str, Tuple[str, str]]:
+    """Scenario name -> (file path, suite), the first folder that has the name winning."""
+    found: Dict[str, Tuple[str, str]] = {}
     for d in scenario_dirs():
-        for fn in sorted(os.listdir(d)):
-            if fn.endswith(".yaml") and fn != "library.yaml":
-                found.setdefault(fn[:-5], os.path.join(d, fn))
+        for suite, sub in SUITES.items():
+            folder = os.path.join(d, sub) if sub else d
+            if not os.path.isdir(folder):
+                continue
+            for fn in sorted(os.listdir(folder)):
+                if fn.endswith(".yaml") and fn != LIBRARY:
+                    found.setdefault(fn[:-5], (os.path.join(folder, fn), suite))
     return found
 
 
-def list_variants() -> List[Tuple[str, str]]:
-    """Every (scenario, variant) pair of the scenario files found, in file order."""
+def list_variants(suite: Optional[str] = None) -> List[Tuple[str, str]]:
+    """Every (scenario, variant) pair of the scenario files found, in file order; only those of one suite
+    (``report``, ``worlds``) when given."""
+    if suite is not None and suite not in SUITES:
+        raise ScenarioError(f"suite {suite!r}: unknown (known: {', '.join(SUITES)})")
     out = []
-    for name, path in _scenario_files().items():
+    for name, (path, s) in _scenario_files().items():
+        if suite is not None and s != suite:
+            continue
         data = _read_yaml(path)
         for variant in _get(data, "variants", dict, path):
             out.append((name, str(variant)))
     return out
+
+
+def suite_of(name: str) -> Optional[str]:
+    """The suite of a scenario name (None: not a packaged or $UAV_MANIP_SCENARIOS scenario)."""
+    entry = _scenario_files().get(name)
+    return entry[1] if entry else None
 
 
 def resolve(name_or_path: str) -> str:
@@ -122,19 +154,38 @@ def resolve(name_or_path: str) -> str:
         return os.path.abspath(name_or_path)
     files = _scenario_files()
     if name_or_path in files:
-        return files[name_or_path]
+        return files[name_or_path][0]
     raise ScenarioError(
         f"scenario {name_or_path!r}: no such file and no scenario of that name "
         f"(known: {', '.join(sorted(files)) or 'none'})")
+
+
+def load_library(scenario_path: str) -> Tuple[dict, str]:
+    """The library a scenario file can name entries of: the package's library.yaml, then a library.yaml
+    beside the file, whose entries add to and override the package's by name. Returns (library, the
+    library files read, for messages)."""
+    lib: dict = {section: {} for section in LIBRARY_SECTIONS}
+    lib["sources"] = {}  # (section, name) -> the file that defines the entry
+    paths = []
+    local = os.path.join(os.path.dirname(os.path.abspath(scenario_path)), LIBRARY)
+    for lib_path in (package_library_path(), local):
+        if not lib_path or not os.path.isfile(lib_path) or lib_path in paths:
+            continue
+        data = _read_yaml(lib_path)
+        for section in LIBRARY_SECTIONS:
+            entries = _get(data, section, dict, lib_path, default={})
+            lib[section].update(entries)
+            lib["sources"].update({(section, name): lib_path for name in entries})
+        paths.append(lib_path)
+    return lib, " and ".join(paths) or "no library.yaml"
 
 
 def load_scenario(name_or_path: str, variant: str = "1") -> Scenario:
     """Load and validate one variant of a scenario (a name or a YAML path)."""
     path = resolve(str(name_or_path))
     data = _read_yaml(path)
-    lib_path = os.path.join(os.path.dirname(path), "library.yaml")
-    lib = _read_yaml(lib_path) if os.path.isfile(lib_path) else {}
-    return _build(data, lib, path, lib_path, str(variant))
+    lib, lib_paths = load_library(path)
+    return _build(data, lib, path, lib_paths, str(variant))
 
 
 # --------------------------------------------------------------------------- parsing
@@ -255,8 +306,9 @@ def _entry(data: dict, lib: dict, key: str, section: str, path: str, lib_path: s
     if isinstance(value, str):
         table = lib.get(section, {}) if isinstance(lib, dict) else {}
         if value not in table:
-            raise ScenarioError(f"{path}: {key}: {value!r}: not defined in {lib_path} ({section})")
-        return value, table[value], lib_path, f"{section}.{value}."
+            raise ScenarioError(f"{path}: {key}: {value!r}: not defined in {lib_path} ({section}; known: "
+                                f"{', '.join(sorted(table)) or 'none'})")
+        return value, table[value], lib["sources"].get((section, value), lib_path), f"{section}.{value}."
     if isinstance(value, dict):
         return value.get("name", key), value, path, f"{key}."
     raise ScenarioError(f"{path}: {key}: {value!r}: must be a name or a mapping")
@@ -304,7 +356,8 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         if "model" in dd:
             model = _get(dd, "model", str, path, w)
             if model not in models:
-                raise ScenarioError(f"{path}: {w}model: {model!r}: not defined in {lib_path} (drone_models)")
+                raise ScenarioError(f"{path}: {w}model: {model!r}: not defined in {lib_path} (drone_models; "
+                                    f"known: {', '.join(sorted(models)) or 'none'})")
             merged = {**models[model], **dd}
         att = _vector(_get(merged, "attachment", list, dpath, dwhere), 2, dpath, dwhere + "attachment")
         if not any(point_in_polygon(att, p, tol=1e-6) for p in polygons):
