@@ -351,7 +351,7 @@ def test_loose_drone_clears_a_vertical_face():
     q = st.q
     hook = q[:2] + se2.rotation(q[2]) @ st.att[1].point
     above = hook + np.array([0.0, mc.SLACK_FRACTION * sc.drones[1].cable_length])
-    assert not m._position_free(above, q)  # straight above is inside the square
+    assert not m._position_free(1, above, q)  # straight above is inside the square
     assert np.linalg.norm(ds.positions[1] - hook) <= sc.drones[1].cable_length
     assert ds.positions[1][0] > hook[0] + 0.1 and ds.positions[1][1] > hook[1]  # out of the face, up
     assert np.allclose(ds.thrusts[1], [0.0, sc.drones[1].mass * sc.gravity])

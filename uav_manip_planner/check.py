@@ -4,7 +4,10 @@ It reads only the JSON document and re-checks every waypoint with plain
 geometry, sharing no code with the planner's mechanics: equilibrium of the
 listed forces and the weight, friction cones and slide directions, cable
 lengths and directions, thrust and tilt limits, drone positions outside the
-environment and the object, overlap depth (separating axes), and the motion
+environment and the object, the drone bodies (discs of their radius: clear of the
+environment, the object and each other, also along the straight flight of all
+drones from one waypoint to the next; taut cables neither crossing nor passing
+through the object or the environment), overlap depth (separating axes), and the motion
 between consecutive waypoints (fixed contacts stay, sliding ones slide the
 named way, to within max_penetration across the surface; no passing
 through anything). A quasi-dynamic waypoint (version 2) is checked against
@@ -25,6 +28,7 @@ import numpy as np
 FORCE_TOL = 1e-5
 GEOM_TOL = 1e-6
 SUBSTEPS = 8
+DEFAULT_RADIUS = 0.1  # a drone without a radius in the document (plans written before drone bodies)
 
 
 def _rot(th):
@@ -50,17 +54,6 @@ def penetration(a: np.ndarray, b: np.ndarray) -> float:
                 return 0.0
             depth = min(depth, overlap)
     return depth
-
-
-def _inside(p, poly, margin=0.0) -> bool:
-    poly = np.asarray(poly, float)
-    e = np.roll(poly, -1, axis=0) - poly
-    r = np.asarray(p, float) - poly
-    cross = (e[:, 0] * r[:, 1] - e[:, 1] * r[:, 0]) / np.linalg.norm(e, axis=1)
-    area = np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
-    if area < 0:
-        cross = -cross
-    return bool(np.all(cross > margin))
 
 
 def _log(p0, p1):
@@ -112,6 +105,105 @@ def _check_quasi_dynamic(tag, qd, q, R, com, F, M, obj, scale, following) -> Lis
     if not (0 < tau <= h * (1 + 1e-9)) or np.linalg.norm(step - tau * v) > 1e-6 * max(1.0, np.linalg.norm(step)):
         errs.append(f"{tag}: the next waypoint is not reached by the twist {v.round(6).tolist()} within "
                     f"{h} s (tau {tau:.4g})")
+    return errs
+
+
+def _ccw(poly) -> np.ndarray:
+    poly = np.asarray(poly, float)
+    area = np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    return poly if area > 0 else poly[::-1]
+
+
+def _disc_distance(p, poly) -> float:
+    """Signed distance from point p to a convex polygon: negative inside (the deepest face), else the
+    distance to its nearest edge."""
+    poly = _ccw(poly)
+    p = np.asarray(p, float)
+    e = np.roll(poly, -1, axis=0) - poly
+    outward = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
+    side = np.einsum("ij,ij->i", p - poly, outward)
+    if np.all(side <= 0):
+        return float(side.max())
+    t = np.clip(np.einsum("ij,ij->i", p - poly, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+    return float(np.min(np.linalg.norm(poly + t[:, None] * e - p, axis=1)))
+
+
+def _segment_depth(a, b, poly) -> float:
+    """How deep the segment a-b runs into the convex polygon: the largest distance inside it of a point
+    of the segment, 0 when it stays outside or only touches."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    pts = [a, b]
+    poly = _ccw(poly)
+    e = np.roll(poly, -1, axis=0) - poly
+    for k in range(len(poly)):  # the segment's crossings of the polygon's edges, and the polygon's vertices
+        d = b - a
+        den = d[0] * e[k][1] - d[1] * e[k][0]
+        if abs(den) > 1e-15:
+            r = poly[k] - a
+            t, u = (r[0] * e[k][1] - r[1] * e[k][0]) / den, (r[0] * d[1] - r[1] * d[0]) / den
+            if 0 <= t <= 1 and 0 <= u <= 1:
+                pts.append(a + t * d)
+    depth = 0.0
+    ts = sorted(float(np.dot(p - a, b - a) / max(1e-18, np.dot(b - a, b - a))) for p in pts)
+    for t0, t1 in zip(ts, ts[1:]):
+        mid = a + 0.5 * (t0 + t1) * (b - a)
+        depth = max(depth, -_disc_distance(mid, poly))
+    return depth
+
+
+def _cross(a0, a1, b0, b1) -> bool:
+    def o(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    d1, d2, d3, d4 = o(b0, b1, a0), o(b0, b1, a1), o(a0, a1, b0), o(a0, a1, b1)
+    return d1 * d2 < 0 and d3 * d4 < 0
+
+
+def _check_bodies(tag: str, w: dict, drones: list, env: list, env_names: list, polys: list) -> List[str]:
+    """The drone bodies at one waypoint: discs clear of the environment, the object and each other;
+    taut cables neither crossing nor passing through anything."""
+    errs = []
+    pos = np.asarray(w["drone_positions"], float)
+    radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
+    for j, d in enumerate(drones):
+        for e, name in zip(env, env_names):
+            if _disc_distance(pos[j], e) < radius[j] - GEOM_TOL:
+                errs.append(f"{tag}: {d['name']} (radius {radius[j]}) overlaps {name}")
+        if any(_disc_distance(pos[j], p) < radius[j] - GEOM_TOL for p in polys):
+            errs.append(f"{tag}: {d['name']} (radius {radius[j]}) overlaps the object")
+        for i in range(j):
+            gap = float(np.linalg.norm(pos[i] - pos[j]))
+            if gap < radius[i] + radius[j] - GEOM_TOL:
+                errs.append(f"{tag}: {drones[i]['name']} and {d['name']} are {gap:.3f} m apart "
+                            f"(bodies need {radius[i] + radius[j]:.3f})")
+    taut = {c["drone"]: np.asarray(c["point"], float) for c in w["contacts"]
+            if c["type"] == "attachment" and c["mode"] == "strained"}
+    for j, a in taut.items():
+        name = drones[j]["name"]
+        for i, b in taut.items():
+            if i < j and _cross(a, pos[j], b, pos[i]):
+                errs.append(f"{tag}: the cables of {drones[i]['name']} and {name} cross")
+        for e, ename in zip(env, env_names):
+            if _segment_depth(a, pos[j], e) > GEOM_TOL:
+                errs.append(f"{tag}: {name}'s cable passes through {ename}")
+        if any(_segment_depth(a, pos[j], p) > GEOM_TOL for p in polys):
+            errs.append(f"{tag}: {name}'s cable passes through the object")
+    return errs
+
+
+def _check_flight(tag: str, a: dict, b: dict, drones: list) -> List[str]:
+    """The straight flight of all drones at the same pace from waypoint a to b keeps their bodies apart."""
+    errs = []
+    pa, pb = np.asarray(a["drone_positions"], float), np.asarray(b["drone_positions"], float)
+    radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
+    for j in range(len(drones)):
+        for i in range(j):
+            r0, r1 = pa[i] - pa[j], pb[i] - pb[j]
+            dr = r1 - r0
+            t = 0.0 if dr @ dr < 1e-18 else float(np.clip(-(r0 @ dr) / (dr @ dr), 0.0, 1.0))
+            gap = float(np.linalg.norm(r0 + t * dr))
+            if gap < radius[i] + radius[j] - GEOM_TOL:
+                errs.append(f"{tag}: {drones[i]['name']} and {drones[j]['name']} come {gap:.3f} m close in "
+                            f"flight (bodies need {radius[i] + radius[j]:.3f})")
     return errs
 
 
@@ -213,13 +305,9 @@ def check_plan(doc: dict) -> List[str]:
                     errs.append(f"{tag}: {dr['name']} thrust {tn:.3f} N above {dr['max_thrust']}")
                 if tn > 0 and math.acos(max(-1, min(1, T[1] / tn))) > dr["max_tilt"] + 1e-9:
                     errs.append(f"{tag}: {dr['name']} tilt above {dr['max_tilt']} rad")
-                for e_i, e in enumerate(env):
-                    if _inside(dpos, e):
-                        errs.append(f"{tag}: {dr['name']} inside {doc['environment'][e_i]['name']}")
-                for poly in polys:
-                    if _inside(dpos, poly):
-                        errs.append(f"{tag}: {dr['name']} inside the object")
+        errs += _check_bodies(tag, w, drones, env, [e["name"] for e in doc["environment"]], polys)
         if k + 1 < len(wps):
+            errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones)
             q1 = np.asarray(wps[k + 1]["object_pose"], float)
             R1 = _rot(q1[2])
             for c in w["contacts"]:

@@ -232,7 +232,8 @@ class ManifoldRRT(RRT):
             ds = self.mech.drones(st, modes, lam, previous_drones)
             if not ds.valid:
                 continue
-            if previous_drones is not None and mc.drone_jump(previous_drones, ds.positions) > self.opt.max_drone_jump:
+            if previous_drones is not None and not self.mech.flight_ok(previous_drones, ds.positions,
+                                                                      self.opt.max_drone_jump):
                 jumping = jumping or (modes, lam, ds, True)
                 continue
             return modes, lam, ds, False
@@ -267,7 +268,7 @@ class ManifoldRRT(RRT):
         if lam_a is None:
             return None
         ds_a = self.mech.drones(st, hold_a, lam_a, prev)
-        if not ds_a.valid or mc.drone_jump(prev, ds_a.positions) > self.opt.max_drone_jump:
+        if not ds_a.valid or not self.mech.flight_ok(prev, ds_a.positions, self.opt.max_drone_jump):
             return None
         added: List[int] = []
 
@@ -290,7 +291,7 @@ class ManifoldRRT(RRT):
         for k in range(1, n1 + 1):
             pos = ds_a.positions + (goal_pos - ds_a.positions) * (k / n1)
             ds = self.mech.drones(st, hold_a, lam_a, pos)
-            if not ds.valid or not np.allclose(ds.positions, pos):
+            if not ds.valid or not np.allclose(ds.positions, pos) or not self.mech.flight_ok(last.positions, pos):
                 undo()
                 return None
             push(hold_a, lam_a, ds)
@@ -299,7 +300,7 @@ class ManifoldRRT(RRT):
         hold_b = env + tuple("strained" if "strained" in (prev_att[j], modes_b[n_env + j]) else "loose"
                              for j in range(n_att))
         s = 0.0
-        while mc.drone_jump(last.positions, ds_b.positions) > self.opt.max_drone_jump:
+        while not self.mech.flight_ok(last.positions, ds_b.positions, self.opt.max_drone_jump):
             if len(added) > 60:
                 undo()
                 return None
@@ -307,7 +308,7 @@ class ManifoldRRT(RRT):
             for _ in range(30):
                 lam = (1.0 - hi) * lam_a + hi * lam_b
                 ds = self.mech.drones(st, hold_b, lam, last.positions)
-                if ds.valid and mc.drone_jump(last.positions, ds.positions) <= self.opt.max_drone_jump:
+                if ds.valid and self.mech.flight_ok(last.positions, ds.positions, self.opt.max_drone_jump):
                     break
                 hi = s + 0.5 * (hi - s)
             else:
@@ -544,7 +545,7 @@ class ManifoldRRT(RRT):
                 continue
             ds = self.mech.drones(st, modes, sol[1], previous_drones)
             if not ds.valid or (previous_drones is not None and
-                                mc.drone_jump(previous_drones, ds.positions) > self.opt.max_drone_jump):
+                                not self.mech.flight_ok(previous_drones, ds.positions, self.opt.max_drone_jump)):
                 continue
             return (modes, sol[1], ds, False), (sol[0], h)
         return None, None
@@ -675,7 +676,7 @@ class ManifoldRRT(RRT):
         def step_cost(a, b) -> float:
             """Cost of choice b after choice a; inf when the drones jump too far."""
             (ma, _, da), (mb, _, db) = a, b
-            if da is not None and mc.drone_jump(da.positions, db.positions) > self.opt.max_drone_jump:
+            if da is not None and not self.mech.flight_ok(da.positions, db.positions, self.opt.max_drone_jump):
                 return math.inf
             switches = 0 if ma is None else sum(x != y for x, y in zip(ma[-n_att:], mb[-n_att:]))
             return self.opt.switch_cost * switches
@@ -819,7 +820,7 @@ class ManifoldRRT(RRT):
             if ok:
                 landing = self.nodes[added[-1]].drones.positions
                 if after is not None:
-                    ok = mc.drone_jump(self.nodes[after].drones.positions, landing) <= self.opt.max_drone_jump
+                    ok = self.mech.flight_ok(landing, self.nodes[after].drones.positions, self.opt.max_drone_jump)
                 else:  # the goal: its static hold must follow from the new drones
                     ok = self.mech.static_hold(self.mech.state(target), landing, self.opt.max_drone_jump) is not None
             if ok:

@@ -23,6 +23,12 @@ above it, or where that is not free (the face is vertical and the object
 above the point), halfway between up and the face's outward normal, or along
 that normal. Either way its distance to the attachment point is at most the
 cable length and its thrust is its own weight.
+
+Drone bodies. A drone is a disc of its model's radius: the placement of
+(3.16) must keep the discs clear of everything and of each other, taut cables
+must not cross or pass through anything, and the drones' straight flight from
+one waypoint's placement to the next must keep them apart (bodies.py). Loose
+drones are placed after the taut ones, clear of them.
 """
 from __future__ import annotations
 
@@ -33,16 +39,16 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .bodies import Bodies
 from .contacts import Contact, ContactDetector, attachment_contacts
 from .memo import Memo
 from .qp import QPSolver
-from .scenario import ATT_MODES, ENV_MODES, HalfPlanes, Scenario
+from .scenario import ATT_MODES, ENV_MODES, Scenario
 from .se2 import rotation
 
 FORCE_MARGIN = 1e-3
 VELOCITY_MARGIN = 1e-3
 SLACK_FRACTION = 0.9
-DRONE_RADIUS = 0.1
 
 Modes = Tuple[str, ...]
 MEMO_SIZE = 8192
@@ -260,8 +266,7 @@ class Mechanics:
         self.solver = solver or QPSolver()
         self.detector = ContactDetector(scenario)
         self.att = attachment_contacts(scenario)
-        self._env_planes = [HalfPlanes(s.vertices) for s in scenario.environment]
-        self._obj_planes = [HalfPlanes(p) for p in scenario.obj.polygons]
+        self.bodies = Bodies(scenario)
         obj = scenario.obj
         cx, cy = obj.com
         self._states = Memo(MEMO_SIZE)
@@ -395,7 +400,7 @@ class Mechanics:
 
         Modes tried: every environment contact fixed and every cable strained
         first, then every combination of fixed/separate and strained/loose.
-        With previous drone positions, no drone may be more than ``max_jump`` from its own.
+        With previous drone positions, the flight from them must be valid (:meth:`flight_ok`).
         """
         first = self.static_modes(state)
         others = [m for m in enumerate_modes(len(state.env), len(state.att), ("fixed", "separate")) if m != first]
@@ -404,10 +409,14 @@ class Mechanics:
             if lam is None:
                 continue
             ds = self.drones(state, modes, lam, previous)
-            if ds.valid and (previous is None or max_jump == math.inf or
-                             drone_jump(previous, ds.positions) <= max_jump):
+            if ds.valid and (previous is None or self.flight_ok(previous, ds.positions, max_jump)):
                 return modes, lam, ds
         return None
+
+    def flight_ok(self, a: np.ndarray, b: np.ndarray, max_jump: float = math.inf) -> bool:
+        """The drones may fly straight from positions a to b between two waypoints: none moves more
+        than max_jump, and no two come closer than their bodies allow on the way."""
+        return (max_jump == math.inf or drone_jump(a, b) <= max_jump) and self.bodies.flight_problem(a, b) is None
 
     def world_forces(self, state: PoseState, lam: np.ndarray, first: int = 0) -> np.ndarray:
         """The force on the object in the world frame of each contact from index ``first`` on
@@ -422,68 +431,83 @@ class Mechanics:
 
     def drones(self, state: PoseState, modes: Modes, lam: np.ndarray,
                previous: Optional[np.ndarray] = None) -> DroneState:
-        """Inverse configuration (3.16), thrusts (3.15) and the limits of section 3.2.3."""
+        """Inverse configuration (3.16), thrusts (3.15), the limits of section 3.2.3 and the drone
+        bodies (bodies.Bodies.placement_problem). Taut drones first, then loose ones clear of them."""
         sc = self.scenario
         q = state.q
         r = rotation(q[2])
         n_env = len(state.env)
         forces = self.world_forces(state, lam, n_env)
-        positions = np.zeros((len(sc.drones), 2))
-        thrusts = np.zeros((len(sc.drones), 2))
-        reason = None
+        n = len(sc.drones)
+        positions = np.zeros((n, 2))
+        thrusts = np.zeros((n, 2))
+        attach = q[:2] + state_attachments(state) @ r.T
+        taut = [modes[n_env + j] == "strained" for j in range(n)]
+        for j, d in enumerate(sc.drones):
+            if taut[j]:
+                f = forces[j]
+                positions[j] = attach[j] + d.cable_length * f / math.hypot(f[0], f[1])
+        placed = [j for j in range(n) if taut[j]]
         for j, (d, c) in enumerate(zip(sc.drones, state.att)):
-            p_w = q[:2] + r @ c.point
-            f = forces[j]
-            mode = modes[n_env + j]
-            if mode == "strained":
-                positions[j] = p_w + d.cable_length * f / math.hypot(f[0], f[1])
+            if taut[j]:
+                continue
+            forces[j] = 0.0
+            p_w = attach[j]
+            keep = previous is not None and \
+                math.hypot(previous[j][0] - p_w[0], previous[j][1] - p_w[1]) <= d.cable_length - 1e-9
+            if keep and self._position_free(j, previous[j], q, positions, placed):
+                positions[j] = previous[j]
             else:
-                f = np.zeros(2)
-                forces[j] = f
-                keep = previous is not None and \
-                    math.hypot(previous[j][0] - p_w[0], previous[j][1] - p_w[1]) <= d.cable_length - 1e-9
-                if keep and self._position_free(previous[j], q):
-                    positions[j] = previous[j]
-                else:
-                    positions[j] = self._slack_position(p_w, -(r @ c.normal), d.cable_length, q)
-            thrusts[j] = f + np.array([0.0, d.mass * sc.gravity])
+                positions[j] = self._slack_position(j, p_w, -(r @ c.normal), d.cable_length, q, positions, placed)
+            placed.append(j)
+        reason = None
+        for j, d in enumerate(sc.drones):
+            thrusts[j] = forces[j] + np.array([0.0, d.mass * sc.gravity])
             if reason is None:
-                reason = self._limit_violation(d, positions[j], thrusts[j], q)
+                reason = self._limit_violation(j, d, positions[j], thrusts[j], q)
+        if reason is None:
+            reason = self.bodies.placement_problem(q, attach, positions, taut)
         return DroneState(positions, thrusts, forces, reason)
 
-    def _slack_position(self, attach: np.ndarray, outward: np.ndarray, cable_length: float, q) -> np.ndarray:
-        """Where a loose drone without a usable previous position hovers: SLACK_FRACTION of its
-        cable length from the attachment point, straight above it, or where that is not free,
-        halfway between up and the face's outward normal, or along that normal (the first
-        free one; straight above when none is)."""
+    def _slack_position(self, j: int, attach: np.ndarray, outward: np.ndarray, cable_length: float, q,
+                        positions: np.ndarray, placed: Sequence[int]) -> np.ndarray:
+        """Where loose drone j without a usable previous position hovers: SLACK_FRACTION of its cable
+        length from the attachment point, straight above it, or where that is not free, halfway
+        between up and the face's outward normal, or along that normal (the first free one, clear
+        of the drones already ``placed``; straight above when none is)."""
         up = np.array([0.0, 1.0])
         half = up + outward
         for u in (up, half / max(1e-12, math.hypot(half[0], half[1])), outward):
             p = attach + SLACK_FRACTION * cable_length * u
-            if self._position_free(p, q):
+            if self._position_free(j, p, q, positions, placed):
                 return p
         return attach + SLACK_FRACTION * cable_length * up
 
-    def _position_free(self, p, q) -> bool:
-        """A drone at world point p is clear (by DRONE_RADIUS) of the environment and of the object at q."""
-        x, y = float(p[0]), float(p[1])
-        if any(h.contains(x, y, DRONE_RADIUS) for h in self._env_planes):
+    def _position_free(self, j: int, p, q, positions: Optional[np.ndarray] = None,
+                       placed: Sequence[int] = ()) -> bool:
+        """Drone j at world point p is clear of the environment and of the object at q
+        (bodies.Bodies.drone_clear), and of the drones already ``placed`` at ``positions``."""
+        if not self.bodies.drone_clear(j, p, q):
             return False
-        c, s = math.cos(q[2]), math.sin(q[2])
-        dx, dy = x - q[0], y - q[1]
-        bx, by = c * dx + s * dy, -s * dx + c * dy
-        return not any(h.contains(bx, by, DRONE_RADIUS) for h in self._obj_planes)
+        radii = self.bodies.radii
+        return all(math.hypot(p[0] - positions[i][0], p[1] - positions[i][1]) >= radii[i] + radii[j]
+                   for i in placed)
 
-    def _limit_violation(self, d, pos, thrust, q) -> Optional[str]:
+    def _limit_violation(self, j: int, d, pos, thrust, q) -> Optional[str]:
         t = math.hypot(thrust[0], thrust[1])
         if t > d.max_thrust:
             return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N"
         tilt = math.acos(max(-1.0, min(1.0, thrust[1] / t))) if t > 0 else 0.0
         if tilt > d.max_tilt:
             return f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad"
-        if not self._position_free(pos, q):
+        if not self._position_free(j, pos, q):
             return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object"
         return None
+
+
+def state_attachments(state: PoseState) -> np.ndarray:
+    """The attachment points of a state's cables, body frame, (N, 2)."""
+    return np.array([c.point for c in state.att]).reshape(-1, 2)
 
 
 def total_thrust(thrusts) -> float:

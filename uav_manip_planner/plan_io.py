@@ -104,7 +104,8 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
                    "friction": scenario.obj.friction,
                    "polygons": [_r(p) for p in scenario.obj.polygons]},
         "drones": [{"name": d.name, "mass": d.mass, "max_thrust": d.max_thrust, "max_tilt": d.max_tilt,
-                    "cable_length": d.cable_length, "attachment": _r(d.attachment)} for d in scenario.drones],
+                    "cable_length": d.cable_length, "attachment": _r(d.attachment), "radius": d.radius}
+                   for d in scenario.drones],
         "environment": [{"name": s.name, "friction": s.friction, "vertices": _r(s.vertices)}
                         for s in scenario.environment],
         "waypoints": waypoints,

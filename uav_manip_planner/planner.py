@@ -279,8 +279,10 @@ class RRT:
             if lam is None:
                 continue
             ds = self.mech.drones(st, modes, lam, previous)
+            if not ds.valid or (previous is not None and not self.mech.flight_ok(previous, ds.positions)):
+                continue
             v_o = self.mech.solve_velocity(st, modes[:len(st.env)], v_d)
-            if not ds.valid or v_o is None:
+            if v_o is None:
                 continue
             q_new, dt = self.move_object(near.pose, v_o)
             if q_new is None:

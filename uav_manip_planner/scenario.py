@@ -19,6 +19,8 @@ import yaml
 
 ENV_MODES = ("fixed", "separate", "right-slide", "left-slide")
 ATT_MODES = ("strained", "loose")
+DRONE_RADIUS = 0.1  # default radius of a drone's body [m]
+EXPECT = ("plan", "refused")  # what a variant expects: a plan, or a request refused before any search
 
 
 class ScenarioError(ValueError):
@@ -43,6 +45,7 @@ class Drone:
     cable_length: float
     attachment: np.ndarray  # body frame point
     normal: np.ndarray  # body frame unit normal into the object at the attachment
+    radius: float = DRONE_RADIUS  # the drone's body: a disc that keeps clear of everything else
 
 
 @dataclass
@@ -74,6 +77,7 @@ class Scenario:
     max_penetration: float = 0.01
     env_modes: Tuple[str, ...] = ENV_MODES
     require_contact: bool = False
+    expect: str = "plan"  # "refused": an impossible request, to be refused before any search
     source: str = ""
     options: Dict[str, Any] = field(default_factory=dict)
 
@@ -362,6 +366,9 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         att = _vector(_get(merged, "attachment", list, dpath, dwhere), 2, dpath, dwhere + "attachment")
         if not any(point_in_polygon(att, p, tol=1e-6) for p in polygons):
             raise ScenarioError(f"{path}: {w}attachment: {att.tolist()!r}: outside the object")
+        if any(point_in_polygon(att, p, tol=-1e-6) for p in polygons):
+            raise ScenarioError(f"{path}: {w}attachment: {att.tolist()!r}: inside the object, not on its "
+                                f"boundary (its cable would pass through the object)")
         normal = _vector(merged.get("normal", [0.0, -1.0]), 2, dpath, dwhere + "normal")
         if np.linalg.norm(normal) < 1e-9:
             raise ScenarioError(f"{path}: {w}normal: {normal.tolist()!r}: must be non-zero")
@@ -371,7 +378,8 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             max_thrust=_number(merged, "max_thrust", dpath, dwhere, lo=0.0, lo_open=True),
             max_tilt=_number(merged, "max_tilt", dpath, dwhere, lo=0.0, lo_open=True),
             cable_length=_number(merged, "cable_length", dpath, dwhere, lo=0.0, lo_open=True),
-            attachment=att, normal=normal / np.linalg.norm(normal)))
+            attachment=att, normal=normal / np.linalg.norm(normal),
+            radius=_number(merged, "radius", dpath, dwhere, lo=0.0, default=DRONE_RADIUS)))
     names = [d.name for d in drones]
     if len(set(names)) != len(names):
         raise ScenarioError(f"{path}: drones: {names!r}: drone names must be unique")
@@ -403,6 +411,9 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         if not (bounds["x"][0] <= q[0] <= bounds["x"][1] and bounds["y"][0] <= q[1] <= bounds["y"][1]):
             raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: outside the bounds {bounds!r}")
     options = _get(v, "options", dict, path, w, default={})
+    expect = _get(v, "expect", str, path, w, default="plan")
+    if expect not in EXPECT:
+        raise ScenarioError(f"{path}: {w}expect: {expect!r}: unknown (known: {', '.join(EXPECT)})")
     return Scenario(
         name=name, variant=variant, description=str(v.get("description", "")).strip(),
         environment_name=str(env_name), environment=environment, obj=obj, drones=drones,
@@ -412,4 +423,4 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         gravity=_number(data, "gravity", path, "", lo=0.0, default=9.81),
         max_penetration=_number(data, "max_penetration", path, "", lo=0.0, default=0.01),
         env_modes=env_modes, require_contact=_get(v, "require_contact", bool, path, w, default=False),
-        source=path, options=dict(options))
+        expect=expect, source=path, options=dict(options))

@@ -1,0 +1,158 @@
+"""Drone bodies: discs of a radius that keep clear of everything and of each other, also in flight
+between waypoints; taut cables that neither cross nor pass through the object or the environment.
+The planner's placement (mechanics/bodies.py) and the independent checker (check.py) both hold it."""
+import copy
+import textwrap
+
+import numpy as np
+import pytest
+
+from uav_manip_planner import api, bodies, se2
+from uav_manip_planner import mechanics as mc
+from uav_manip_planner.check import check_plan
+from uav_manip_planner.scenario import load_scenario
+
+PLANK = textwrap.dedent("""
+    name: plank
+    environment: plain_surface
+    object:
+      name: plank
+      mass: 1.2
+      friction: 1.0
+      polygons: [[[-1.0, -0.1], [1.0, -0.1], [1.0, 0.1], [-1.0, 0.1]]]
+    drones:
+      - {name: d0, model: standard, attachment: [-0.1, 0.1]}
+      - {name: d1, model: standard, attachment: [0.1, 0.1]}
+      - {name: d2, model: standard, attachment: [0.9, 0.1]}
+    bounds: {x: [-1, 6], y: [0, 4]}
+    variants:
+      "1": {start: [0.5, 1.5, 0.0], goal: [3.0, 1.5, 0.0]}
+    """)
+
+
+@pytest.fixture(scope="module")
+def plank(tmp_path_factory):
+    path = tmp_path_factory.mktemp("plank") / "plank.yaml"
+    path.write_text(PLANK)
+    return load_scenario(str(path), "1")
+
+
+def test_radius_is_in_the_scenario_and_the_plan():
+    sc = load_scenario("square_on_surface", "1")
+    assert all(d.radius == pytest.approx(0.1) for d in sc.drones)
+    r = api.plan("square_with_single_drone", "4", seed=0, time_limit=30)
+    assert [d["radius"] for d in r.document["drones"]] == [0.1]
+
+
+def test_two_drones_hanging_side_by_side_are_refused(plank):
+    """Attachments 0.2 m apart and both cables straight up would put the 0.1 m discs 0.2 m apart:
+    touching is allowed, closer is not; pulled apart (the cables fanned out) they are fine."""
+    m = mc.Mechanics(plank)
+    st = m.state(plank.start)
+    modes = ("strained", "strained", "strained")
+    lam = m.solve_forces_towards(st, modes, np.array([[0.0, 1.0], [0.0, 1.0], [0.0, 1.0]]))
+    ds = m.drones(st, modes, lam)
+    assert np.linalg.norm(ds.positions[0] - ds.positions[1]) == pytest.approx(0.2, abs=1e-6)
+    assert ds.valid, ds.reason  # exactly touching
+    bigger = copy.deepcopy(plank)
+    for d in bigger.drones:
+        d.radius = 0.12
+    mb = mc.Mechanics(bigger)
+    ds = mb.drones(mb.state(plank.start), modes, lam)
+    assert not ds.valid and "d0 and d1" in ds.reason and "apart" in ds.reason
+    fanned = mb.solve_forces_towards(mb.state(plank.start), modes,
+                                     np.array([[-0.6, 0.8], [0.6, 0.8], [0.6, 0.8]]))
+    ds = mb.drones(mb.state(plank.start), modes, fanned)
+    assert ds.valid, ds.reason
+    assert np.linalg.norm(ds.positions[0] - ds.positions[1]) >= 0.24
+
+
+def test_crossing_cables_are_refused(plank):
+    m = mc.Mechanics(plank)
+    st = m.state(plank.start)
+    modes = ("strained", "strained", "strained")
+    # d0 pulls up-right, d1 up-left: from attachments 0.2 m apart their cables cross
+    lam = m.solve_forces_towards(st, modes, np.array([[0.6, 0.8], [-0.6, 0.8], [0.0, 1.0]]))
+    ds = m.drones(st, modes, lam)
+    assert not ds.valid and "cross" in ds.reason
+
+
+def test_a_cable_through_the_environment_is_refused():
+    """The square resting under a ledge: a cable pulling straight up would pass through the ledge."""
+    sc = load_scenario("square_on_surface", "1")
+    sc.environment.append(type(sc.environment[0])(name="ledge", friction=0.5,
+                                                  vertices=np.array([[-1.2, 0.9], [0.2, 0.9], [0.2, 1.1],
+                                                                     [-1.2, 1.1]])))
+    m = mc.Mechanics(sc)
+    st = m.state(sc.start)
+    modes = ("fixed",) * len(st.env) + ("strained", "strained")
+    lam = m.solve_forces_towards(st, modes, np.array([[0.0, 1.0], [0.0, 1.0]]))
+    ds = m.drones(st, modes, lam)
+    assert not ds.valid and "drone_0" in ds.reason and "through the environment" in ds.reason
+
+
+def test_flight_between_waypoints_keeps_the_bodies_apart(plank):
+    m = mc.Mechanics(plank)
+    a = np.array([[0.0, 2.0], [1.0, 2.0], [3.0, 2.0]])
+    b = np.array([[1.0, 2.0], [0.0, 2.0], [3.0, 2.0]])  # d0 and d1 swap places: they meet half way
+    assert not m.flight_ok(a, b)
+    assert "d0 and d1" in m.bodies.flight_problem(a, b)
+    b_round = np.array([[1.0, 2.0], [0.0, 2.5], [3.0, 2.0]])  # d1 passes 0.25 m above the middle
+    assert m.flight_ok(a, b_round)
+    assert not m.flight_ok(a, b_round, max_jump=1.0)  # d1 moves 1.12 m
+    assert bodies.closest_in_flight(a, a, m.bodies.radii) is None
+
+
+def test_segment_inside_is_more_than_touching():
+    h = bodies.ShapeIndex([np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])]).planes[0]
+    assert bodies.segment_inside(h, (-1.0, 0.5), (2.0, 0.5))
+    assert not bodies.segment_inside(h, (-1.0, 1.0), (2.0, 1.0))  # along the top face
+    assert not bodies.segment_inside(h, (-1.0, 0.0), (1.0, 2.0))  # through a corner only
+    assert not bodies.segment_inside(h, (0.5, 1.0), (0.5, 2.0))  # from the face outwards
+    assert bodies.segment_inside(h, (0.5, 1.0), (0.5, 0.5))  # from the face inwards
+
+
+def test_checker_finds_what_the_placement_avoids():
+    """A valid two-drone plan edited: a drone moved onto the other, cables crossed, a cable through the
+    table: the checker names each."""
+    r = api.plan("square_on_surface", "3", seed=0, time_limit=30)
+    assert r.success and check_plan(r.document) == []
+    doc = r.document
+    k = 1
+    w = doc["waypoints"][k]
+    bad = copy.deepcopy(doc)
+    bad["waypoints"][k]["drone_positions"][1] = list(np.add(w["drone_positions"][0], [0.05, 0.0]))
+    assert any("apart" in e for e in check_plan(bad))
+    # the two drones swap sides between waypoints k and k + 1 (positions only: the crossing in flight)
+    bad = copy.deepcopy(doc)
+    nxt = bad["waypoints"][k + 1]
+    nxt["drone_positions"] = nxt["drone_positions"][::-1]
+    assert any("in flight" in e for e in check_plan(bad))
+    # crossed cables: each drone placed on the other's side (cable lengths kept)
+    bad = copy.deepcopy(doc)
+    wb = bad["waypoints"][k]
+    att = {c["drone"]: np.asarray(c["point"]) for c in wb["contacts"] if c["type"] == "attachment"}
+    for j in (0, 1):
+        other = 1 - j
+        d = att[other] - att[j]
+        wb["drone_positions"][j] = list(att[j] + doc["drones"][j]["cable_length"] *
+                                        np.array([d[0], 0.3]) / np.hypot(d[0], 0.3))
+    assert any("cross" in e for e in check_plan(bad))
+    # a cable through the table: the drone under the table
+    bad = copy.deepcopy(doc)
+    w0 = bad["waypoints"][0]
+    a0 = next(np.asarray(c["point"]) for c in w0["contacts"] if c["type"] == "attachment" and c["drone"] == 0)
+    w0["drone_positions"][0] = list(a0 + np.array([0.0, -1.3]))
+    errs = check_plan(bad)
+    assert any("passes through ground" in e for e in errs) and any("overlaps ground" in e for e in errs)
+
+
+def test_multi_drone_plans_keep_their_bodies_apart(plank):
+    """A plank carried by three drones whose two middle hooks are 0.2 m apart: every plan the planner
+    returns passes the checker's body checks."""
+    for seed in range(3):
+        r = api.plan(plank, seed=seed, time_limit=30)
+        assert r.success, r.reason
+        assert check_plan(r.document) == []
+        pos = np.array([w["drone_positions"] for w in r.document["waypoints"]])
+        assert np.linalg.norm(pos[:, 0] - pos[:, 1], axis=1).min() >= 0.2 - 1e-9

@@ -1,0 +1,179 @@
+"""Drone bodies and cables as geometry: where the drones of (3.16) may be.
+
+The report's drones are points (section 3.1). Here each drone is a disc of its
+model's ``radius`` (DESIGN.md, "Plan document"), and a taut cable is the
+segment from its attachment point to its drone. A placement of the drones is
+valid when
+
+- each drone's disc is clear of every environment shape and of the object,
+- any two drones are at least the sum of their radii apart,
+- no two taut cables cross, and no taut cable passes through the object or
+  an environment shape (touching a corner is allowed);
+
+and a straight flight of all drones at the same pace from one placement to
+the next keeps every two drones that far apart (:meth:`Bodies.flight_problem`).
+
+Queries against the environment go through the shapes' bounding boxes first
+(:class:`ShapeIndex`), so a world of many shapes costs the few shapes near the
+query.
+"""
+from __future__ import annotations
+
+import math
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .scenario import HalfPlanes, Scenario
+
+#: A cable that runs inside a shape by less than this (m, perpendicular to the shape's faces) only touches it.
+CABLE_CLEARANCE = 1e-6
+#: Distances are compared with this slack (m): round-off of the placement (3.16).
+SPACING_TOL = 1e-9
+_FEW = 8  # below this many shapes a Python loop over their boxes beats numpy
+
+
+class ShapeIndex:
+    """Convex polygons (as :class:`HalfPlanes`) with their bounding boxes, for box queries."""
+
+    def __init__(self, polygons: Sequence[np.ndarray]):
+        self.planes = [HalfPlanes(p) for p in polygons]
+        self.lo = np.array([h.lo for h in self.planes]).reshape(-1, 2)
+        self.hi = np.array([h.hi for h in self.planes]).reshape(-1, 2)
+
+    def near(self, x0: float, y0: float, x1: float, y1: float) -> List[HalfPlanes]:
+        """The polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
+        if len(self.planes) <= _FEW:
+            return [h for h in self.planes if h.lo[0] <= x1 and h.hi[0] >= x0 and h.lo[1] <= y1 and h.hi[1] >= y0]
+        hit = (self.lo[:, 0] <= x1) & (self.hi[:, 0] >= x0) & (self.lo[:, 1] <= y1) & (self.hi[:, 1] >= y0)
+        return [self.planes[i] for i in np.flatnonzero(hit)]
+
+    def contains(self, x: float, y: float, tol: float = 0.0) -> bool:
+        """Some polygon contains (x, y) or is within tol of it."""
+        return any(h.contains(x, y, tol) for h in self.near(x - tol, y - tol, x + tol, y + tol))
+
+
+def segment_inside(h: HalfPlanes, a, b, clearance: float = CABLE_CLEARANCE) -> bool:
+    """Whether the segment a-b runs through the polygon shrunk by ``clearance`` (Cyrus-Beck clipping
+    against its inward half-planes): more than touching it."""
+    ax, ay = float(a[0]), float(a[1])
+    dx, dy = float(b[0]) - ax, float(b[1]) - ay
+    t0, t1 = 0.0, 1.0
+    for pa, pb, pc in h.planes:
+        start = pa * ax + pb * ay - pc - clearance  # >= 0 inside
+        rate = pa * dx + pb * dy
+        if abs(rate) < 1e-15:
+            if start < 0:
+                return False
+            continue
+        t = -start / rate
+        if rate > 0:
+            t0 = max(t0, t)
+        else:
+            t1 = min(t1, t)
+        if t0 >= t1:
+            return False
+    return True
+
+
+def segments_cross(a0, a1, b0, b1, tol: float = 1e-12) -> bool:
+    """Whether the segments a0-a1 and b0-b1 intersect (touching counts)."""
+    def orient(p, q, r) -> float:
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    def within(p, q, r) -> bool:  # r on the line p-q lies within the segment's box
+        return min(p[0], q[0]) - tol <= r[0] <= max(p[0], q[0]) + tol and \
+            min(p[1], q[1]) - tol <= r[1] <= max(p[1], q[1]) + tol
+
+    d1, d2 = orient(b0, b1, a0), orient(b0, b1, a1)
+    d3, d4 = orient(a0, a1, b0), orient(a0, a1, b1)
+    if ((d1 > tol and d2 < -tol) or (d1 < -tol and d2 > tol)) and \
+            ((d3 > tol and d4 < -tol) or (d3 < -tol and d4 > tol)):
+        return True
+    return any(abs(d) <= tol and within(p, q, r) for d, p, q, r in
+               ((d1, b0, b1, a0), (d2, b0, b1, a1), (d3, a0, a1, b0), (d4, a0, a1, b1)))
+
+
+def closest_pair(positions: np.ndarray, radii: np.ndarray) -> Optional[Tuple[int, int, float]]:
+    """The first pair (i, j, distance) of drones closer than r_i + r_j, or None."""
+    n = len(positions)
+    for i in range(n - 1):
+        for j in range(i + 1, n):
+            d = math.hypot(positions[i][0] - positions[j][0], positions[i][1] - positions[j][1])
+            if d < radii[i] + radii[j] - SPACING_TOL:
+                return i, j, d
+    return None
+
+
+def closest_in_flight(a: np.ndarray, b: np.ndarray, radii: np.ndarray) -> Optional[Tuple[int, int, float]]:
+    """The first pair (i, j, least distance) of drones that come closer than r_i + r_j while all fly
+    straight from positions a to positions b at the same pace (drone k at a_k + t (b_k - a_k),
+    0 <= t <= 1), or None."""
+    n = len(a)
+    for i in range(n - 1):
+        for j in range(i + 1, n):
+            r0x, r0y = a[i][0] - a[j][0], a[i][1] - a[j][1]
+            dx, dy = (b[i][0] - b[j][0]) - r0x, (b[i][1] - b[j][1]) - r0y
+            dd = dx * dx + dy * dy
+            t = 0.0 if dd < 1e-18 else min(1.0, max(0.0, -(r0x * dx + r0y * dy) / dd))
+            d = math.hypot(r0x + t * dx, r0y + t * dy)
+            if d < radii[i] + radii[j] - SPACING_TOL:
+                return i, j, d
+    return None
+
+
+class Bodies:
+    """The drones' discs and cables of one scenario against its environment and object."""
+
+    def __init__(self, scenario: Scenario):
+        self.names = [d.name for d in scenario.drones]
+        self.radii = np.array([d.radius for d in scenario.drones], float)
+        self.env = ShapeIndex([s.vertices for s in scenario.environment])
+        self.env_names = [s.name for s in scenario.environment]
+        self.obj = ShapeIndex(scenario.obj.polygons)  # body frame
+
+    def drone_clear(self, j: int, p, q) -> bool:
+        """Drone j's disc at world point p is clear of the environment and of the object at pose q."""
+        x, y = float(p[0]), float(p[1])
+        r = float(self.radii[j])
+        if self.env.contains(x, y, r):
+            return False
+        c, s = math.cos(q[2]), math.sin(q[2])
+        dx, dy = x - q[0], y - q[1]
+        return not self.obj.contains(c * dx + s * dy, -s * dx + c * dy, r)
+
+    def placement_problem(self, q, attachments: np.ndarray, positions: np.ndarray,
+                          taut: Sequence[bool]) -> Optional[str]:
+        """Why the drones at ``positions`` (world) with cables from ``attachments`` (world) at object pose
+        q are not a valid placement (two discs overlap, taut cables cross or pass through the object or
+        an environment shape), or None. Each disc's clearance is :meth:`drone_clear`'s."""
+        pair = closest_pair(positions, self.radii)
+        if pair is not None:
+            i, j, d = pair
+            return (f"{self.names[i]} and {self.names[j]}: {d:.3f} m apart, their bodies need "
+                    f"{self.radii[i] + self.radii[j]:.3f} m")
+        cables = [j for j, t in enumerate(taut) if t]
+        for k, i in enumerate(cables):
+            for j in cables[k + 1:]:
+                if segments_cross(attachments[i], positions[i], attachments[j], positions[j]):
+                    return f"the cables of {self.names[i]} and {self.names[j]} cross"
+        c, s = math.cos(q[2]), math.sin(q[2])
+        for j in cables:
+            a, p = attachments[j], positions[j]
+            box = (min(a[0], p[0]), min(a[1], p[1]), max(a[0], p[0]), max(a[1], p[1]))
+            if any(segment_inside(h, a, p) for h in self.env.near(*box)):
+                return f"{self.names[j]}: its cable passes through the environment"
+            ab = ((a[0] - q[0]) * c + (a[1] - q[1]) * s, -(a[0] - q[0]) * s + (a[1] - q[1]) * c)
+            pb = ((p[0] - q[0]) * c + (p[1] - q[1]) * s, -(p[0] - q[0]) * s + (p[1] - q[1]) * c)
+            if any(segment_inside(h, ab, pb) for h in self.obj.planes):
+                return f"{self.names[j]}: its cable passes through the object"
+        return None
+
+    def flight_problem(self, a: np.ndarray, b: np.ndarray) -> Optional[str]:
+        """Why the straight flight of every drone from positions a to b (the same pace) brings two
+        drones closer than their bodies allow, or None."""
+        pair = closest_in_flight(a, b, self.radii)
+        if pair is None:
+            return None
+        i, j, d = pair
+        return f"{self.names[i]} and {self.names[j]} come {d:.3f} m close on the way"
