@@ -41,12 +41,17 @@ class ShapeIndex:
         self.lo = np.array([h.lo for h in self.planes]).reshape(-1, 2)
         self.hi = np.array([h.hi for h in self.planes]).reshape(-1, 2)
 
+    def near_indices(self, x0: float, y0: float, x1: float, y1: float) -> List[int]:
+        """The indices of the polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
+        if len(self.planes) <= _FEW:
+            return [i for i, h in enumerate(self.planes)
+                    if h.lo[0] <= x1 and h.hi[0] >= x0 and h.lo[1] <= y1 and h.hi[1] >= y0]
+        hit = (self.lo[:, 0] <= x1) & (self.hi[:, 0] >= x0) & (self.lo[:, 1] <= y1) & (self.hi[:, 1] >= y0)
+        return np.flatnonzero(hit).tolist()
+
     def near(self, x0: float, y0: float, x1: float, y1: float) -> List[HalfPlanes]:
         """The polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
-        if len(self.planes) <= _FEW:
-            return [h for h in self.planes if h.lo[0] <= x1 and h.hi[0] >= x0 and h.lo[1] <= y1 and h.hi[1] >= y0]
-        hit = (self.lo[:, 0] <= x1) & (self.hi[:, 0] >= x0) & (self.lo[:, 1] <= y1) & (self.hi[:, 1] >= y0)
-        return [self.planes[i] for i in np.flatnonzero(hit)]
+        return [self.planes[i] for i in self.near_indices(x0, y0, x1, y1)]
 
     def contains(self, x: float, y: float, tol: float = 0.0) -> bool:
         """Some polygon contains (x, y) or is within tol of it."""

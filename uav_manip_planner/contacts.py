@@ -22,11 +22,13 @@ import numpy as np
 import pymunk
 
 from .memo import Memo
-from .scenario import HalfPlanes, Scenario
+from .bodies import ShapeIndex
+from .scenario import Scenario
 from .se2 import rotation
 
 CONTACT_MARGIN = 0.005
 MERGE_DISTANCE = 1e-3
+COLLINEAR_TOLERANCE = 1e-6  # m off a contact line that still counts as on it
 MEMO = 64
 
 
@@ -65,7 +67,7 @@ class ContactDetector:
         self.shapes = [pymunk.Poly(self.body, [tuple(v) for v in poly], radius=margin)
                        for poly in scenario.obj.polygons]
         self.space.add(self.body, *self.shapes)
-        self._halfplanes = [HalfPlanes(shape.vertices) for shape in scenario.environment]
+        self._index = ShapeIndex([shape.vertices for shape in scenario.environment])
         self._memo = Memo(MEMO)
         self._check_depth = min(margin, scenario.max_penetration)
         self._object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]
@@ -117,11 +119,26 @@ class ContactDetector:
                     px, py = pt.point_a.x + self.margin * nx, pt.point_a.y + self.margin * ny
                     if self._internal(px, py, nx, ny):
                         continue
-                    dx, dy = px - x, py - y
-                    pb = np.array([c * dx + s * dy, -s * dx + c * dy])
-                    nb = np.array([c * nx + s * ny, -s * nx + c * ny])
-                    found.append(Contact("environment", pb, nb, mu_obj * env[idx].friction, depth, idx))
-        return ContactSet(_merge(found), max_depth)
+                    found.append(Contact("environment", np.array([px, py]), np.array([nx, ny]),
+                                         mu_obj * env[idx].friction, depth, idx))
+        found = _collinear_extremes(_merge(found))
+        for ct in found:  # friction of the shape under the point; world -> body frame
+            self._pressed_on(ct)
+            dx, dy = ct.point[0] - x, ct.point[1] - y
+            nx, ny = ct.normal
+            ct.point = np.array([c * dx + s * dy, -s * dx + c * dy])
+            ct.normal = np.array([c * nx + s * ny, -s * nx + c * ny])
+        return ContactSet(found, max_depth)
+
+    def _pressed_on(self, ct: Contact) -> None:
+        """Give the contact the friction of the shape it presses on: the shape under its point (the
+        point moved 3 margins against its normal, world frame); on a seam of abutting shapes, the
+        lowest of theirs (the conservative choice)."""
+        px, py = ct.point[0] - 3.0 * self.margin * ct.normal[0], ct.point[1] - 3.0 * self.margin * ct.normal[1]
+        under = [i for i in self._index.near_indices(px, py, px, py) if self._index.planes[i].contains(px, py, 1e-9)]
+        if under:
+            ct.shape = min(under, key=lambda i: self.scenario.environment[i].friction)
+            ct.mu = self.scenario.obj.friction * self.scenario.environment[ct.shape].friction
 
     def rest_height(self, x: float, theta: float) -> Optional[float]:
         """The height y at which the object at (x, y, theta), lowered from above, first touches the
@@ -136,7 +153,9 @@ class ContactDetector:
         best = None
         for poly in self._object_polys:
             p = poly @ rot_t
-            for q in self._env_polys:
+            lo, hi = x + p[:, 0].min(), x + p[:, 0].max()
+            for i in np.flatnonzero((self._index.lo[:, 0] <= hi) & (self._index.hi[:, 0] >= lo)):
+                q = self._env_polys[i]
                 pts = (q[:, None, :] - p[None, :, :]).reshape(-1, 2)
                 y = _upper_hull_at(pts, x)
                 if y is not None and (best is None or y > best):
@@ -150,7 +169,7 @@ class ContactDetector:
         Such a face is not a surface: just off it, on the object's side, there is
         environment again. The probe is 3 margins along the normal."""
         px, py = px + 3.0 * self.margin * nx, py + 3.0 * self.margin * ny
-        return any(h.contains(px, py, 1e-9) for h in self._halfplanes)
+        return self._index.contains(px, py, 1e-9)
 
 
 def edge_normals(poly: np.ndarray) -> np.ndarray:
@@ -184,23 +203,43 @@ def _upper_hull_at(pts: np.ndarray, x: float) -> Optional[float]:
 
 
 def _merge(contacts: List[Contact]) -> List[Contact]:
-    """Merge contacts at the same point with the same normal (a corner on two abutting shapes).
-
-    The merged contact keeps the lower friction (the conservative choice) and
-    the larger depth. Order is deterministic: by point, then normal.
-    """
+    """Merge contacts at the same point with the same normal (world frame: a corner on two abutting
+    shapes) into one, with the larger depth (its friction: ContactDetector._pressed_on). Order is
+    deterministic: by point, then shape."""
     if len(contacts) < 2:
         return contacts
     out: List[Contact] = []
     for c in sorted(contacts, key=lambda k: (round(k.point[0], 6), round(k.point[1], 6), k.shape)):
         for o in out:
             if np.linalg.norm(o.point - c.point) < MERGE_DISTANCE and o.normal @ c.normal > 0.999:
-                o.mu = min(o.mu, c.mu)
                 o.depth = max(o.depth, c.depth)
                 break
         else:
             out.append(c)
     return out
+
+
+def _collinear_extremes(contacts: List[Contact]) -> List[Contact]:
+    """Of contacts with the same normal on one line (a face of the object lying on a surface made of
+    several abutting or separate pieces, world frame), only the two outermost: the ones between add
+    no motion the outer two do not have (the contact velocities (3.14) along one line are an affine
+    function of the position on it), and dropping them keeps only a subset of the force
+    distributions, so every plan stays valid."""
+    if len(contacts) < 3:
+        return contacts
+    keep = [True] * len(contacts)
+    for i, a in enumerate(contacts):
+        t = np.array([a.normal[1], -a.normal[0]])
+        line = [j for j, b in enumerate(contacts) if a.normal @ b.normal > 1.0 - 1e-9 and
+                abs(a.normal @ (b.point - a.point)) < COLLINEAR_TOLERANCE]
+        if len(line) < 3 or line[0] != i:
+            continue
+        along = [float(t @ contacts[j].point) for j in line]
+        lo, hi = line[int(np.argmin(along))], line[int(np.argmax(along))]
+        for j in line:
+            if j not in (lo, hi):
+                keep[j] = False
+    return [c for c, k in zip(contacts, keep) if k]
 
 
 def attachment_contacts(scenario: Scenario) -> List[Contact]:

@@ -907,13 +907,16 @@ def _distinct_points(st: PoseState, modes: Sequence[str], which: str) -> bool:
 
 
 def _same_contact(a, qa, b, qb) -> bool:
-    """Two contacts (body frame, at poses qa and qb) are the same contact: same environment shape and
-    normal, and the same object point (a corner on a face) or the same world point (a vertex of the
-    environment on a face of the object)."""
-    if a.shape != b.shape or a.normal @ b.normal < 0.99:
+    """Two contacts (body frame, at poses qa and qb) are the same contact: the same normal, and the
+    same object point (a corner on a face, also where it passes from one shape to an abutting one)
+    or the same world point on the same environment shape (a vertex of the environment on a face of
+    the object)."""
+    if a.normal @ b.normal < 0.99:
         return False
     if math.hypot(a.point[0] - b.point[0], a.point[1] - b.point[1]) < _SAME_CONTACT:
         return True
+    if a.shape != b.shape:
+        return False
     wa = qa[:2] + se2.rotation(qa[2]) @ a.point
     wb = qb[:2] + se2.rotation(qb[2]) @ b.point
     return bool(np.linalg.norm(wa - wb) < _SAME_CONTACT)

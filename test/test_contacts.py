@@ -1,0 +1,54 @@
+"""Contacts on worlds made of many pieces: one contact per point of the object, with the friction of
+the shape it presses on, and a face on a segmented surface touching at its two ends only."""
+import copy
+
+import numpy as np
+import pytest
+
+from uav_manip_planner.contacts import ContactDetector
+from uav_manip_planner.scenario import EnvironmentShape, load_scenario
+
+
+def segmented(n: int, x0: float = -1.5, x1: float = 8.0, frictions=(0.3, 0.8)):
+    """square_on_surface on a ground of n abutting segments, alternating frictions."""
+    sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
+    xs = np.linspace(x0, x1, n + 1)
+    sc.environment = [EnvironmentShape(f"seg{i}", frictions[i % len(frictions)],
+                                       np.array([[a, -1.0], [b, -1.0], [b, 0.0], [a, 0.0]]))
+                      for i, (a, b) in enumerate(zip(xs, xs[1:]))]
+    return sc, xs
+
+
+@pytest.mark.parametrize("n", [1, 16, 64])
+def test_a_face_on_a_segmented_ground_touches_at_its_corners(n):
+    sc, xs = segmented(n)
+    det = ContactDetector(sc)
+    for x in (0.5, 2.37, 4.111):
+        cs = det.detect([x, 0.5, 0.0])
+        pts = sorted(c.point[0] for c in cs.contacts)
+        assert len(pts) == 2 and pts == pytest.approx([-0.5, 0.5], abs=1e-6), (n, x, pts)
+        for c in cs.contacts:  # the friction of the piece under the corner
+            wx = x + c.point[0]
+            piece = int(np.searchsorted(xs, wx) - 1)
+            assert c.mu == pytest.approx(sc.obj.friction * sc.environment[piece].friction), (n, x)
+
+
+def test_a_corner_on_a_seam_is_one_contact_with_the_lower_friction():
+    sc, xs = segmented(16)
+    det = ContactDetector(sc)
+    seam = xs[5]
+    cs = det.detect([seam + 0.5, 0.5, 0.0])  # the left corner exactly on the seam
+    left = [c for c in cs.contacts if c.point[0] < 0]
+    assert len(left) == 1 and left[0].mu == pytest.approx(0.3)
+    cs = det.detect([seam + 0.5 + 0.003, 0.5, 0.0])  # just right of it: on the piece right of the seam
+    left = [c for c in cs.contacts if c.point[0] < 0]
+    right_piece = sc.environment[5].friction
+    assert len(left) == 1 and left[0].mu == pytest.approx(right_piece)
+
+
+def test_a_turned_square_on_a_segmented_ground_keeps_its_one_corner():
+    sc, _ = segmented(64)
+    det = ContactDetector(sc)
+    h = det.rest_height(3.0, 0.4)
+    cs = det.detect([3.0, h, 0.4])
+    assert len(cs.contacts) == 1 and cs.max_depth <= sc.max_penetration
