@@ -89,7 +89,7 @@ from . import se2
 from . import mechanics as mc
 from .mechanics import Modes, PoseState
 from .planner import RRT, Node, dijkstra_path
-from .scenario import ATT_MODES, ENV_MODES
+from .scenario import ATT_MODES
 
 _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
@@ -199,15 +199,9 @@ class ManifoldRRT(RRT):
 
     # ---------------------------------------------------------------- modes
     def env_mode_list(self, st: PoseState) -> List[Tuple[str, ...]]:
-        allowed = [m for m in ENV_MODES if m in self.sc.env_modes]
-        out = []
-        for e in itertools.product(allowed, repeat=len(st.env)):
-            if self.sc.require_contact and st.env and all(m == "separate" for m in e):
-                continue
-            if sum(m == "fixed" for m in e) >= 2 and _distinct_points(st, e, "fixed"):
-                continue  # two fixed points pin the object: v_o = 0, no motion to try
-            out.append(tuple(e))
-        return out
+        """The environment modes that admit a motion at the state (mechanics.Mechanics.motion_modes:
+        from the contact velocity arrangement, not all 4^n combinations), in the report's order."""
+        return self.mech.motion_modes(st)
 
     def att_mode_order(self, n_att: int, previous: Optional[Modes]) -> List[Tuple[str, ...]]:
         """Attachment modes by preference: the previous edge's, all strained, then the rest."""
@@ -899,11 +893,6 @@ def _sticks(env_modes: Sequence[str]) -> bool:
 def _any_sticks(mode_list) -> bool:
     """Some of a motion's environment modes stick (:func:`_sticks`)."""
     return any(_sticks(e) for e in mode_list)
-
-
-def _distinct_points(st: PoseState, modes: Sequence[str], which: str) -> bool:
-    pts = [c.point for c, m in zip(st.env, modes) if m == which]
-    return any(np.linalg.norm(p - pts[0]) > 1e-6 for p in pts[1:])
 
 
 def _same_contact(a, qa, b, qb) -> bool:

@@ -41,6 +41,7 @@ import numpy as np
 
 from .bodies import Bodies
 from .contacts import Contact, ContactDetector, attachment_contacts
+from . import modes as md
 from .memo import Memo
 from .qp import QPSolver
 from .scenario import ATT_MODES, ENV_MODES, Scenario
@@ -274,6 +275,7 @@ class Mechanics:
         self._force_reductions = Memo(MEMO_SIZE)
         self._thrust_objectives = Memo(MEMO_SIZE)
         self._velocity = Memo(MEMO_SIZE)
+        self._motion_modes = Memo(MEMO_SIZE)
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
 
@@ -294,6 +296,15 @@ class Mechanics:
         sc = self.scenario
         return enumerate_modes(len(state.env), len(state.att), sc.env_modes if env_modes is None else env_modes,
                                sc.require_contact if require_contact is None else require_contact)
+
+    def motion_modes(self, state: PoseState, env_modes=None, require_contact=None) -> List[Tuple[str, ...]]:
+        """The environment modes at the state that admit a motion (modes.motion_modes: polynomial in
+        the number of contacts), those the scenario allows (or ``env_modes``, ``require_contact``), in
+        the report's enumeration order; memoised per state."""
+        sc = self.scenario
+        found = _memoised(self._motion_modes, state, "motion", lambda: md.motion_modes(state.G, len(state.env)))
+        return md.ordered(found, sc.env_modes if env_modes is None else env_modes,
+                          sc.require_contact if require_contact is None else require_contact)
 
     def force_reduction(self, state: PoseState, modes: Modes):
         """The constraints (3.20) of the modes with the equalities eliminated (qp.Reduced, None when
