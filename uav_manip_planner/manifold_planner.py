@@ -79,7 +79,6 @@
 from __future__ import annotations
 
 import heapq
-import itertools
 import math
 from typing import Callable, List, Optional, Sequence, Tuple
 
@@ -89,7 +88,6 @@ from . import se2
 from . import mechanics as mc
 from .mechanics import Modes, PoseState
 from .planner import RRT, Node, dijkstra_path
-from .scenario import ATT_MODES
 
 _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
@@ -203,22 +201,13 @@ class ManifoldRRT(RRT):
         from the contact velocity arrangement, not all 4^n combinations), in the report's order."""
         return self.mech.motion_modes(st)
 
-    def att_mode_order(self, n_att: int, previous: Optional[Modes]) -> List[Tuple[str, ...]]:
-        """Attachment modes by preference: the previous edge's, all strained, then the rest."""
-        combos = list(itertools.product(ATT_MODES, repeat=n_att))
-        combos.sort(key=lambda c: -sum(m == "strained" for m in c))
-        if previous is not None and len(previous) == n_att and tuple(previous) in combos:
-            combos.remove(tuple(previous))
-            combos.insert(0, tuple(previous))
-        return combos
-
     def forces_for(self, st: PoseState, env_modes: Tuple[str, ...], previous_att: Optional[Modes],
                    previous_drones: Optional[np.ndarray], allow_jump: bool = False):
         """The first attachment modes (by preference) whose forces and drones are valid and whose
         drones stay within max_drone_jump of the previous ones: (modes, lambda, drones, jumps).
         With allow_jump, a valid choice that jumps is returned (jumps True) when none stays close."""
         jumping = None
-        for att in self.att_mode_order(len(st.att), previous_att):
+        for att in self.mech.attachment_candidates(st, tuple(env_modes), previous_att):
             modes = tuple(env_modes) + att
             lam = self.mech.solve_forces(st, modes)
             if lam is None:
@@ -532,7 +521,7 @@ class ManifoldRRT(RRT):
         if norm < self.opt.velocity_threshold:
             return None, None
         v_d = v_d * min(1.0, self.opt.step / norm) / h
-        for att in self.att_mode_order(len(st.att), previous_att):
+        for att in self.mech.attachment_candidates(st, tuple(env_modes), previous_att):
             modes = tuple(env_modes) + att
             sol = self.mech.solve_quasi_dynamic(st, modes, v_d, h)
             if sol is None or abs(sol[0]).max() * h < self.opt.velocity_threshold:
@@ -658,7 +647,7 @@ class ManifoldRRT(RRT):
             st = self.mech.state(before.pose)
             prev = before.drones.positions if before.drones is not None else node.drones.positions
             env = tuple(node.modes[:len(st.env)])
-            for att in itertools.product(ATT_MODES, repeat=n_att):
+            for att in self.mech.attachment_candidates(st, env):
                 lam = self.mech.solve_forces_min_thrust(st, env + att)
                 if lam is None:
                     continue

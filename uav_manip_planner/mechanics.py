@@ -35,7 +35,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import List, Optional, Sequence, Tuple
+from typing import Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -98,22 +98,34 @@ def external_wrench(q, scenario: Scenario) -> np.ndarray:
 
 # --------------------------------------------------------------------------- modes
 
-def enumerate_modes(n_env: int, n_att: int, env_modes: Sequence[str] = ENV_MODES,
-                    require_contact: bool = False) -> List[Modes]:
-    """All contact-mode combinations (section 4.2): environment modes, then attachment modes.
+def iter_modes(n_env: int, n_att: int, env_modes: Sequence[str] = ENV_MODES,
+               require_contact: bool = False) -> Iterator[Modes]:
+    """All contact-mode combinations (section 4.2), one at a time: environment modes, then attachment
+    modes (4^n_env 2^n_att of them: the report's enumeration, never held in memory at once).
 
     ``env_modes`` restricts the environment modes a scenario allows; with
     ``require_contact`` a combination in which every environment contact
     separates is left out (the object must keep touching the environment).
     """
     env = [m for m in ENV_MODES if m in env_modes]
-    out = []
     for e in itertools.product(env, repeat=n_env):
         if require_contact and n_env and all(m == "separate" for m in e):
             continue
         for a in itertools.product(ATT_MODES, repeat=n_att):
-            out.append(tuple(e) + tuple(a))
-    return out
+            yield tuple(e) + tuple(a)
+
+
+def enumerate_modes(n_env: int, n_att: int, env_modes: Sequence[str] = ENV_MODES,
+                    require_contact: bool = False) -> List[Modes]:
+    """:func:`iter_modes` as a list (for few contacts)."""
+    return list(iter_modes(n_env, n_att, env_modes, require_contact))
+
+
+#: Up to this many cables every attachment-mode combination is tried (2^n of them, in order of
+#: preference); beyond it a bounded list (:meth:`Mechanics.attachment_candidates`).
+ATT_EXHAUSTIVE = 4
+#: A motionless hold tries every fixed/separate and strained/loose combination up to this many.
+HOLD_EXHAUSTIVE = 64
 
 
 # --------------------------------------------------------------------------- state at a pose
@@ -192,6 +204,10 @@ def force_constraints(state: PoseState, modes: Modes):
             ineq.append((i, 0.0, 1.0, FORCE_MARGIN))
         elif m == "strained":
             ineq.append((i, 0.0, -1.0, FORCE_MARGIN))
+        elif m == "rest":  # relaxed_modes: fixed, or carrying nothing
+            ineq += [(i, 0.0, 1.0, 0.0), (i, -1.0, mu, 0.0), (i, 1.0, mu, 0.0)]
+        elif m == "pull":  # relaxed_modes: strained, or slack
+            ineq.append((i, 0.0, -1.0, 0.0))
         else:
             raise ValueError(f"contact {i}: unknown mode {m!r}")
     A = np.zeros((3 + len(eq), n))
@@ -292,10 +308,45 @@ class Mechanics:
             self._states.put(key, st)
         return st
 
-    def modes(self, state: PoseState, env_modes=None, require_contact=None) -> List[Modes]:
+    def modes(self, state: PoseState, env_modes=None, require_contact=None) -> Iterator[Modes]:
+        """The report's enumeration (section 4.2) at the state, one combination at a time."""
         sc = self.scenario
-        return enumerate_modes(len(state.env), len(state.att), sc.env_modes if env_modes is None else env_modes,
-                               sc.require_contact if require_contact is None else require_contact)
+        return iter_modes(len(state.env), len(state.att), sc.env_modes if env_modes is None else env_modes,
+                          sc.require_contact if require_contact is None else require_contact)
+
+    def attachment_candidates(self, state: PoseState, env_modes: Tuple[str, ...],
+                              previous: Optional[Tuple[str, ...]] = None) -> List[Tuple[str, ...]]:
+        """Attachment modes to try with the given environment modes, in order of preference: the
+        previous edge's, then the most strained first. Up to ATT_EXHAUSTIVE cables, every
+        combination; beyond, a list that grows linearly: all strained, the modes the relaxed force
+        problem picks (:meth:`relaxed_modes`), and all strained but one."""
+        n = len(state.att)
+        if n <= ATT_EXHAUSTIVE:
+            combos = sorted(itertools.product(ATT_MODES, repeat=n), key=lambda c: -sum(m == "strained" for m in c))
+        else:
+            relaxed = self.relaxed_modes(state, env_modes)
+            combos = [("strained",) * n] + ([relaxed[len(env_modes):]] if relaxed else []) + \
+                [("strained",) * j + ("loose",) + ("strained",) * (n - j - 1) for j in range(n)]
+        if previous is not None and len(previous) == n:
+            combos = [tuple(previous)] + [c for c in combos if c != tuple(previous)]
+        return list(dict.fromkeys(combos))
+
+    def relaxed_modes(self, state: PoseState, env_modes: Optional[Tuple[str, ...]] = None) -> Optional[Modes]:
+        """The modes the force problem picks by itself: (3.21) with every cable pulling or slack
+        (lambda_y <= 0, no margin) and, without ``env_modes``, every environment contact pressing or
+        not (fixed with lambda_y >= 0); a cable or contact whose force is below FORCE_MARGIN is then
+        loose or separate. One QP instead of trying every combination; None when nothing holds."""
+        env = tuple(env_modes) if env_modes is not None else ("rest",) * len(state.env)
+        lam = self.solve_forces(state, env + ("pull",) * len(state.att))
+        if lam is None:
+            return None
+        n_env = len(state.env)
+        out = []
+        for i, m in enumerate(env):
+            out.append(("separate" if lam[2 * i + 1] < FORCE_MARGIN else "fixed") if m == "rest" else m)
+        for j in range(len(state.att)):
+            out.append("loose" if -lam[2 * (n_env + j) + 1] < FORCE_MARGIN else "strained")
+        return tuple(out)
 
     def motion_modes(self, state: PoseState, env_modes=None, require_contact=None) -> List[Tuple[str, ...]]:
         """The environment modes at the state that admit a motion (modes.motion_modes: polynomial in
@@ -410,11 +461,18 @@ class Mechanics:
         """A motionless equilibrium at the state within the drone limits: (modes, lambda, DroneState) or None.
 
         Modes tried: every environment contact fixed and every cable strained
-        first, then every combination of fixed/separate and strained/loose.
+        first, then every combination of fixed/separate and strained/loose (up to
+        HOLD_EXHAUSTIVE of them; beyond, the relaxed problem's choice, :meth:`relaxed_modes`).
         With previous drone positions, the flight from them must be valid (:meth:`flight_ok`).
         """
         first = self.static_modes(state)
-        others = [m for m in enumerate_modes(len(state.env), len(state.att), ("fixed", "separate")) if m != first]
+        n_env, n_att = len(state.env), len(state.att)
+        if 2 ** (n_env + n_att) <= HOLD_EXHAUSTIVE:
+            others = [m for m in enumerate_modes(n_env, n_att, ("fixed", "separate")) if m != first]
+        else:  # the modes the relaxed problem picks, its environment with each cable's alternatives
+            relaxed = self.relaxed_modes(state)
+            others = [] if relaxed is None else [relaxed[:n_env] + att for att in
+                                                 self.attachment_candidates(state, relaxed[:n_env], relaxed[n_env:])]
         for modes in [first] + others:
             lam = self.solve_forces(state, modes)
             if lam is None:
