@@ -53,3 +53,13 @@ variants:
     start: [1.5, 0.4330127, 0.0]
     goal: [4.0, 0.4330127, -1.0471975511965976]
     require_contact: true
+  lifted-on-contact:
+    expect: refused
+    description: >
+      Impossible: the goal is in the air (x = 3.0, y = 2.0, the drum 1.57 m
+      above the ground) but the variant requires contact (every pose must
+      touch the environment). No pose within the goal radius 0.2 touches
+      anything, so no allowed mode holds the goal.
+    start: [1.5, 0.4330127, 0.0]
+    goal: [3.0, 2.0, 0.0]
+    require_contact: true
