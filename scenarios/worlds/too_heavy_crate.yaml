@@ -9,7 +9,12 @@
 # cable pull, against a weight of 78.5 N: the crate cannot leave the
 # table. Dragging it can work: at 20 N and 0.7 rad of tilt each drone
 # pulls 12.9 N forward and 10.4 N up, so the table carries 57.7 N and
-# friction resists 0.25 x 57.7 = 14.4 N < 25.8 N.
+# friction resists 0.25 x 57.7 = 14.4 N < 25.8 N. One equilibrium of the
+# slide (both bottom corners right-slide): each cable pulls (8.31, 6.0) N,
+# so each drone's thrust is (8.31, 10.9) N, 13.7 N at a tilt of 0.65 rad;
+# the corners carry 27.7 N (left) and 38.8 N (right), friction
+# 0.25 x 66.5 = 16.6 N balancing the 2 x 8.31 N of pull, and the moments
+# about the centre cancel.
 name: too_heavy_crate
 environment: plain_surface
 object:
