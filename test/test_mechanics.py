@@ -395,3 +395,41 @@ def test_modes_admitting_a_twist_are_those_whose_velocity_problem_returns_it(sur
             v_o = m.solve_velocity(st, modes, v)
             back = v_o is not None and np.abs(v_o - v).max() < 1e-7
             assert back == all(x in a for x, a in zip(modes, admitted)), (v, modes)
+
+
+def test_thrust_sector_is_inside_the_limits():
+    """Every thrust the polygon admits is within max_thrust and max_tilt, and it reaches within
+    cos(max_tilt / chords) of both."""
+    rng = np.random.default_rng(1)
+    for tmax, phi in ((20.0, 0.7), (10.0, 0.2), (15.0, 1.5), (15.0, 2.5)):
+        N, lo = mc.thrust_sector_rows(tmax, phi)
+        T = rng.uniform(-tmax, tmax, (20000, 2))
+        inside = np.all(T @ N.T >= lo, axis=1)
+        assert inside.any()
+        t = np.linalg.norm(T[inside], axis=1)
+        assert t.max() <= tmax + 1e-9
+        assert np.arccos(np.clip(T[inside][:, 1] / t, -1, 1)).max() <= min(phi, np.pi / 2) + 1e-9
+        edge = tmax * np.cos(min(phi, np.pi / 2) / mc.SECTOR_CHORDS) * np.array([0.0, 1.0]) * 0.999
+        assert np.all(N @ edge >= lo)
+
+
+def test_forces_within_limits_where_least_norm_breaks_them():
+    """A 6 kg crate on the table dragged by two drones: the least-norm forces of the slide ask more
+    thrust than a drone has, forces within the limits exist, and they still balance (3.19)."""
+    sc = load_scenario("square_on_surface", "1")
+    sc.obj.mass = 6.0
+    m = mc.Mechanics(sc)
+    st = m.state(sc.start)
+    modes = ("right-slide", "right-slide", "strained", "strained")
+    lam = m.solve_forces(st, modes)
+    ds = m.drones(st, modes, lam)
+    within = m.solve_forces_within_limits(st, modes)
+    assert not ds.valid and ds.over_limit and "thrust" in ds.reason
+    assert within is not None
+    assert np.allclose(residual(st, within), 0.0, atol=1e-9)
+    ok = m.drones(st, modes, within)
+    assert ok.valid, ok.reason
+    for T, d in zip(ok.thrusts, sc.drones):
+        assert np.linalg.norm(T) <= d.max_thrust + 1e-9 and mc.tilt_of(T) <= d.max_tilt + 1e-9
+    lam2, ds2 = m.hold_forces(st, modes)
+    assert ds2.valid and np.allclose(lam2, within)

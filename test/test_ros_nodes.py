@@ -43,9 +43,11 @@ PKG = "uav_manip_planner"
 COLCON = FsPath(sys.prefix) / "bin" / "colcon"
 PARAMS = REPO / "config" / "planner.yaml"
 SCENARIO, VARIANT, SEED = "square_with_single_drone", "4", 0   # plans in ~0.1 s
-# A request no plan meets: the goal is the square turned in the air, which one cable cannot hold
-# (report 5.5.4), so the search runs until its time limit (60 s in config/planner.yaml).
-LONG_START, LONG_GOAL = (0.5, 2.0, 0.0), (4.5, 2.5, 0.5)
+# A request no plan meets but every check before the search passes: across the wall of walled.yaml
+# (taller than the bounds), so the search runs until its time limit (60 s in config/planner.yaml).
+WALLED = REPO / "test" / "data" / "walled.yaml"
+LONG_START, LONG_GOAL = (0.5, 0.5, 0.0), (4.5, 0.5, 0.0)
+QUICK_GOAL = (1.2, 0.5, 0.0)  # on the start's side of the wall: plans at once
 NODE = "/uav_manip_planner"
 PUB = "/scenario_publisher"
 TIME_LIMIT = 60.0   # config/planner.yaml
@@ -510,7 +512,9 @@ def test_plan_client_executable(ros_env, planner, planned, tmp_path):
 def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path):
     """A long plan runs: parameters are read at once, a second request is refused (queue 0) or queued,
     a duplicate joins the running plan; SIGINT mid-plan exits within 2 s with code 0."""
-    node = NodeProcess(ros_env, "planner_node", _planner_args("-r", "__node:=busy_planner"), tmp_path, "busy")
+    node = NodeProcess(ros_env, "planner_node", _planner_args("-r", "__node:=busy_planner", "-p",
+                                                              f"scenario:={WALLED}", "-p", "variant:=1"),
+                       tmp_path, "busy")
     name = "/busy_planner"
     try:
         client.wait_service(GetPlan, f"{name}/plan")
@@ -527,7 +531,7 @@ def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path)
         # parameters while planning
         t0 = time.monotonic()
         got = client.get_params(["scenario", "time_limit"], node=name, timeout=5.0)
-        assert time.monotonic() - t0 < 1.0 and got["scenario"] == SCENARIO
+        assert time.monotonic() - t0 < 1.0 and got["scenario"] == str(WALLED)
         # a bad request while planning: rejected at once
         t0 = time.monotonic()
         bad = client.call(GetPlan, f"{name}/plan", req([float("nan"), 1.0, 0.0], LONG_GOAL), timeout=5.0)
@@ -535,15 +539,14 @@ def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path)
         # queue of 0: a different request is refused at once, with a status
         (res,) = client.set_params({"max_queued_requests": 0}, node=name)
         assert res.successful, res.reason
-        sc = api.load_scenario(SCENARIO, VARIANT)
         t0 = time.monotonic()
-        refused = client.call(GetPlan, f"{name}/plan", req(sc.start, sc.goal), timeout=5.0)
+        refused = client.call(GetPlan, f"{name}/plan", req(LONG_START, QUICK_GOAL), timeout=5.0)
         assert len(refused.plan.poses) == 0 and time.monotonic() - t0 < 1.0
         assert client.spin_until(lambda: any(_status_values(s).get("state") == "refused" and "busy" in s.message
                                              for s in statuses), 3.0)
         # queue of 4: queued (not answered while the long plan runs); a duplicate of the long one joins it
         client.set_params({"max_queued_requests": 4}, node=name)
-        queued = client.call_async(GetPlan, f"{name}/plan", req(sc.start, sc.goal))
+        queued = client.call_async(GetPlan, f"{name}/plan", req(LONG_START, QUICK_GOAL))
         dup = client.call_async(GetPlan, f"{name}/drone_0/plan", req(LONG_START, LONG_GOAL))
         assert client.spin_until(lambda: any(_status_values(s).get("state") == "queued" for s in statuses), 3.0)
         client.spin_until(lambda: False, 0.5)  # well into the search
@@ -562,7 +565,9 @@ def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path)
 
 def test_sigterm_mid_plan(ros_env, client, tmp_path):
     """SIGTERM during a long plan: exit code 0 within 2 s."""
-    node = NodeProcess(ros_env, "planner_node", _planner_args("-r", "__node:=term_planner"), tmp_path, "term")
+    node = NodeProcess(ros_env, "planner_node", _planner_args("-r", "__node:=term_planner", "-p",
+                                                              f"scenario:={WALLED}", "-p", "variant:=1"),
+                       tmp_path, "term")
     try:
         client.wait_service(GetPlan, "/term_planner/plan")
         future = client.call_async(GetPlan, "/term_planner/plan", GetPlan.Request(
@@ -683,8 +688,6 @@ def test_two_drone_paths_follow_the_document(ros_env, monkeypatch):
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
 
-
-WALLED = REPO / "test" / "data" / "walled.yaml"   # a wall taller than the bounds: no plan across it
 
 
 def test_failed_plans_do_not_spoil_later_ones(ros_env, client, tmp_path):

@@ -8,7 +8,7 @@ from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import plan_io
+from . import feasibility, plan_io
 from .mechanics import Mechanics, total_thrust
 from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner
 from .qp import QPSolver
@@ -49,28 +49,23 @@ def _pose(value, field: str) -> np.ndarray:
     return q
 
 
-def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics: Optional[Mechanics] = None) -> None:
-    """Raise ValueError naming the field, the value and the reason when a request cannot be planned.
-
-    Start: finite, in the bounds, no overlap beyond max_penetration, and in
-    static equilibrium within the drone limits in some mode. Goal: finite, in
-    the bounds, no overlap. Goal radius: finite and > 0.
+def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics: Optional[Mechanics] = None,
+                  options: Optional[PlannerOptions] = None) -> None:
+    """Raise ValueError naming the field, the value and the reason when a request cannot be planned,
+    before any search (feasibility.py): start and goal finite, in the bounds, no overlap, each held
+    motionless by some contact mode within the drone limits (the goal: some pose within the goal
+    radius), the drones able to hover, and some motion of the planner (``options``, default: the
+    default planner) leaving the start. Goal radius: finite and > 0.
     """
     start, goal = _pose(start, "start"), _pose(goal, "goal")
     if not (isinstance(goal_radius, (int, float)) and math.isfinite(goal_radius) and goal_radius > 0):
         raise ValueError(f"goal_radius: {goal_radius!r}: must be a finite number > 0")
-    mech = mechanics or Mechanics(scenario)
-    (x0, x1), (y0, y1) = scenario.bounds["x"], scenario.bounds["y"]
-    for name, q in (("start", start), ("goal", goal)):
-        if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
-            raise ValueError(f"{name}: {q.round(4).tolist()}: outside the scenario bounds x {x0}..{x1}, y {y0}..{y1}")
-        st = mech.state(q)
-        if st.max_depth > scenario.max_penetration:
-            raise ValueError(f"{name}: {q.round(4).tolist()}: the object overlaps the environment by "
-                             f"{st.max_depth:.4f} m (more than {scenario.max_penetration} m)")
-    if mech.static_hold(mech.state(start)) is None:
-        raise ValueError(f"start: {start.round(4).tolist()}: not in static equilibrium: no contact mode holds the "
-                     f"object there within the drone limits")
+    opts = options or PLANNERS["default"]
+    mech = mechanics or Mechanics(scenario, QPSolver(opts.qp_backend))
+    feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r)
+    problem = feasibility.motion_problem(make_planner(scenario, opts, start, goal, goal_radius, 0, mech), start, goal)
+    if problem:
+        raise feasibility.Infeasible(f"start: {start.round(4).tolist()}: {problem}")
 
 
 def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 0,
@@ -91,7 +86,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     q1 = sc.goal if goal is None else _pose(goal, "goal")
     radius = sc.goal_radius if goal_radius is None else float(goal_radius)
     mech = Mechanics(sc, QPSolver(opts.qp_backend))
-    check_request(sc, q0, q1, radius, mech)
+    check_request(sc, q0, q1, radius, mech, opts)
     rrt = make_planner(sc, opts, q0, q1, radius, int(seed), mech)
     result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop)
     waypoints = plan_io.build_waypoints(mech, result)

@@ -47,15 +47,23 @@ def run_one(job: dict) -> dict:
     from .check import check_plan
     from .plan_io import write_json
     t0 = time.perf_counter()
-    r = api.plan(job["scenario"], job["variant"], planner=job["planner"], seed=job["seed"],
-                 time_limit=job["time_limit"])
+    expect = api.load_scenario(job["scenario"], job["variant"]).expect
+    try:
+        r = api.plan(job["scenario"], job["variant"], planner=job["planner"], seed=job["seed"],
+                     time_limit=job["time_limit"])
+    except ValueError as e:  # refused before any search: no plan document
+        return {"scenario": job["scenario"], "variant": job["variant"], "planner": job["planner"],
+                "seed": job["seed"], "expect": expect, "refused": True, "success": False, "reason": str(e),
+                "planning_time_s": time.perf_counter() - t0, "wall_time_s": time.perf_counter() - t0,
+                "tree_nodes": 0, "path_nodes": 0, "sampled_nodes": 0, "min_goal_distance": None, "qp_solves": 0,
+                "qp_time_s": 0.0, "valid": True, "violations": [], "plan_file": None}
     wall = time.perf_counter() - t0
     path = os.path.join(job["out"], "plans", f"{job['scenario']}-{job['variant']}-{job['planner']}-{job['seed']}.json")
     write_json(path, r.document)
     s = r.document["stats"]
     violations = check_plan(r.document)
     return {"scenario": job["scenario"], "variant": job["variant"], "planner": job["planner"], "seed": job["seed"],
-            "success": r.success, "reason": r.reason, "planning_time_s": s["planning_time_s"], "wall_time_s": wall,
+            "expect": expect, "refused": False, "success": r.success, "reason": r.reason, "planning_time_s": s["planning_time_s"], "wall_time_s": wall,
             "tree_nodes": s["tree_nodes"], "path_nodes": s["path_nodes"], "sampled_nodes": s["sampled_nodes"],
             "min_goal_distance": s["min_goal_distance"], "qp_solves": s["qp_solves"], "qp_time_s": s["qp_time_s"],
             "effort": s.get("effort"), "drone_path_length": s.get("drone_path_length"),
@@ -74,7 +82,7 @@ def _fmt(x, nd=3):
 
 
 def _mean(rows, key, only_success=False):
-    vals = [r[key] for r in rows if r[key] is not None and (r["success"] or not only_success)]
+    vals = [r[key] for r in rows if r.get(key) is not None and (r["success"] or not only_success)]
     return statistics.fmean(vals) if vals else None
 
 
@@ -83,12 +91,31 @@ def _pct(rows, key, p):
     return float(np.percentile(vals, p)) if vals else None
 
 
+def refusals(rows: List[dict]) -> str:
+    """The table of the variants that expect a refusal (``expect: refused``): refused in how many runs,
+    the slowest answer, the reason."""
+    keys = list(dict.fromkeys((r["scenario"], r["variant"]) for r in rows if r.get("expect") == "refused"))
+    if not keys:
+        return ""
+    out = ["", "## Impossible requests", "",
+           "Variants that no plan can meet (`expect: refused`): refused before any search, how fast, and why.", "",
+           "| scenario | variant | planner | refused | slowest answer [s] | reason |", "|---|---|---|---|---|---|"]
+    for k in keys:
+        for p in dict.fromkeys(r["planner"] for r in rows):
+            rs = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p]
+            if rs:
+                reason = next((r["reason"] for r in rs if r.get("refused")), rs[0]["reason"])
+                out.append(f"| {k[0]} | {k[1]} | {p} | {sum(bool(r.get('refused')) for r in rs)}/{len(rs)} | "
+                           f"{_fmt(max(r['wall_time_s'] for r in rs))} | {reason.replace('|', '/')} |")
+    return "\n".join(out) + "\n"
+
+
 def summarize(rows: List[dict], planners: List[str]) -> str:
     """The markdown tables of summary.md."""
     keys = []
     for r in rows:
         k = (r["scenario"], r["variant"])
-        if k not in keys:
+        if k not in keys and r.get("expect", "plan") == "plan":
             keys.append(k)
     out = ["# Benchmark", "",
            "Averages over the seeds as in the report's tables 5.1-5.11: runtime, nodes in path and min distance",
@@ -144,7 +171,7 @@ def summarize(rows: List[dict], planners: List[str]) -> str:
             out.append(f"| {k[0]} | {k[1]} | {p} | {len(ok)}/{len(rs)} | {_fmt(_pct(rs, 'planning_time_s', 50))} | "
                        f"{_fmt(_pct(rs, 'planning_time_s', 90))} | {_fmt(qps / len(rs), 4)} | {_fmt(us)} | {speed} | "
                        f"{_fmt(_mean(ok, 'effort'))} | {change} | {_fmt(_mean(ok, 'drone_path_length'))} |")
-    return "\n".join(out) + "\n"
+    return "\n".join(out) + "\n" + refusals(rows)
 
 
 def chart(rows: List[dict], planners: List[str], path: str) -> None:
@@ -189,7 +216,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
     p.add_argument("--planner", default="report", help=f"comma-separated planners ({', '.join(PLANNERS)})")
     p.add_argument("--variants", nargs="*", default=None,
-                   help="SCENARIO or SCENARIO:VARIANT items (default: every variant of --list)")
+                   help="SCENARIO or SCENARIO:VARIANT items (default: every variant of the suite)")
+    p.add_argument("--suite", default="report", choices=["report", "worlds", "all"],
+                   help="which scenario files: the report's (default), the worlds beyond it, or all")
     p.add_argument("--time-limit", type=float, default=60.0, help="per run, s (default 60)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
     p.add_argument("--out", default="results/bench", help="output folder")
@@ -200,7 +229,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"uav-manip-bench: error: --planner {bad}: unknown (known: {', '.join(PLANNERS)})" if bad else
               "uav-manip-bench: error: --seeds must be >= 1", file=sys.stderr)
         return 2
-    every = api.list_variants()
+    every = api.list_variants(None if args.suite == "all" or args.variants else args.suite)
     if args.variants:
         chosen = []
         for item in args.variants:

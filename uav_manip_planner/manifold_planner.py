@@ -209,10 +209,10 @@ class ManifoldRRT(RRT):
         jumping = None
         for att in self.mech.attachment_candidates(st, tuple(env_modes), previous_att):
             modes = tuple(env_modes) + att
-            lam = self.mech.solve_forces(st, modes)
-            if lam is None:
+            held = self.mech.hold_forces(st, modes, previous_drones)
+            if held is None:
                 continue
-            ds = self.mech.drones(st, modes, lam, previous_drones)
+            lam, ds = held
             if not ds.valid:
                 continue
             if previous_drones is not None and not self.mech.flight_ok(previous_drones, ds.positions,

@@ -269,6 +269,7 @@ class DroneState:
     thrusts: np.ndarray  # (N, 2) world
     cable_forces: np.ndarray  # (N, 2) world, force of each cable on the object
     reason: Optional[str] = None
+    over_limit: bool = False  # the reason is a thrust or tilt limit (other forces may respect it)
 
     @property
     def valid(self) -> bool:
@@ -292,6 +293,7 @@ class Mechanics:
         self._thrust_objectives = Memo(MEMO_SIZE)
         self._velocity = Memo(MEMO_SIZE)
         self._motion_modes = Memo(MEMO_SIZE)
+        self.last_refusal: Optional[str] = None  # the last reason a drone placement was refused
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
 
@@ -375,6 +377,42 @@ class Mechanics:
             return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
         lam = _memoised(self._forces, state, modes, least_norm)
         return None if lam is None else lam.copy()
+
+    def solve_forces_within_limits(self, state: PoseState, modes: Modes) -> Optional[np.ndarray]:
+        """(3.21) with the drone limits of section 3.2.3 as constraints: the least-norm forces of the
+        modes whose thrusts (3.15) lie within max_thrust and max_tilt (:func:`thrust_sector_rows`, a
+        polygon inside the limits), or None (memoised per state and modes)."""
+        def within():
+            A, b, C, l = force_constraints(state, modes)
+            rows, bounds = [C], [l]
+            g = self.scenario.gravity
+            for j, (S, d) in enumerate(zip(cable_force_maps(state), self.scenario.drones)):
+                if modes[len(state.env) + j] != "strained":
+                    continue
+                N, lo = thrust_sector_rows(d.max_thrust, d.max_tilt)
+                rows.append(N @ S)  # N (f + m g e_y) >= lo
+                bounds.append(lo - N @ np.array([0.0, d.mass * g]))
+            red = self.solver.reduce(A, b, np.vstack(rows), np.concatenate(bounds))
+            if red is None:
+                return None
+            n = len(red.x0)
+            return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
+        lam = _memoised(self._forces, state, (modes, "within limits"), within)
+        return None if lam is None else lam.copy()
+
+    def hold_forces(self, state: PoseState, modes: Modes, previous: Optional[np.ndarray] = None):
+        """The forces (3.21) of the modes and their drones: the least-norm forces, or where those ask a
+        drone for more thrust or tilt than it has, the least-norm forces within the limits
+        (:meth:`solve_forces_within_limits`). (lambda, DroneState), or None when no forces hold."""
+        lam = self.solve_forces(state, modes)
+        if lam is None:
+            return None
+        ds = self.drones(state, modes, lam, previous)
+        if ds.over_limit:
+            within = self.solve_forces_within_limits(state, modes)
+            if within is not None:
+                return within, self.drones(state, modes, within, previous)
+        return lam, ds
 
     def solve_forces_towards(self, state: PoseState, modes: Modes, directions: np.ndarray,
                              eps: float = 1e-6) -> Optional[np.ndarray]:
@@ -474,10 +512,10 @@ class Mechanics:
             others = [] if relaxed is None else [relaxed[:n_env] + att for att in
                                                  self.attachment_candidates(state, relaxed[:n_env], relaxed[n_env:])]
         for modes in [first] + others:
-            lam = self.solve_forces(state, modes)
-            if lam is None:
+            held = self.hold_forces(state, modes, previous)
+            if held is None:
                 continue
-            ds = self.drones(state, modes, lam, previous)
+            lam, ds = held
             if ds.valid and (previous is None or self.flight_ok(previous, ds.positions, max_jump)):
                 return modes, lam, ds
         return None
@@ -529,14 +567,16 @@ class Mechanics:
             else:
                 positions[j] = self._slack_position(j, p_w, -(r @ c.normal), d.cable_length, q, positions, placed)
             placed.append(j)
-        reason = None
+        reason, over_limit = None, False
         for j, d in enumerate(sc.drones):
             thrusts[j] = forces[j] + np.array([0.0, d.mass * sc.gravity])
             if reason is None:
-                reason = self._limit_violation(j, d, positions[j], thrusts[j], q)
+                reason, over_limit = self._limit_violation(j, d, positions[j], thrusts[j], q)
         if reason is None:
             reason = self.bodies.placement_problem(q, attach, positions, taut)
-        return DroneState(positions, thrusts, forces, reason)
+        if reason is not None:
+            self.last_refusal = reason
+        return DroneState(positions, thrusts, forces, reason, over_limit)
 
     def _slack_position(self, j: int, attach: np.ndarray, outward: np.ndarray, cable_length: float, q,
                         positions: np.ndarray, placed: Sequence[int]) -> np.ndarray:
@@ -562,16 +602,39 @@ class Mechanics:
         return all(math.hypot(p[0] - positions[i][0], p[1] - positions[i][1]) >= radii[i] + radii[j]
                    for i in placed)
 
-    def _limit_violation(self, j: int, d, pos, thrust, q) -> Optional[str]:
+    def _limit_violation(self, j: int, d, pos, thrust, q) -> Tuple[Optional[str], bool]:
+        """(why drone j at pos with the thrust breaks a limit of section 3.2.3 or is not clear, or None;
+        whether it is the thrust or tilt limit)."""
         t = math.hypot(thrust[0], thrust[1])
         if t > d.max_thrust:
-            return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N"
+            return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N", True
         tilt = math.acos(max(-1.0, min(1.0, thrust[1] / t))) if t > 0 else 0.0
         if tilt > d.max_tilt:
-            return f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad"
+            return f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad", True
         if not self._position_free(j, pos, q):
-            return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object"
-        return None
+            return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object", False
+        return None, False
+
+
+#: Chords of the thrust circle in thrust_sector_rows.
+SECTOR_CHORDS = 8
+
+
+def thrust_sector_rows(max_thrust: float, max_tilt: float, chords: int = SECTOR_CHORDS):
+    """The drone limits of section 3.2.3, |T| <= max_thrust and tilt <= max_tilt, as linear
+    constraints N T >= lo on the thrust T: a polygon inside the circular sector of allowed thrusts
+    (its two edges at +-max_tilt from the vertical, and ``chords`` chords of its arc; the chords keep
+    within cos(max_tilt / chords) of max_thrust). A tilt limit beyond a quarter turn counts as a
+    quarter turn (the allowed sector is no longer convex there; its upper half is)."""
+    phi = min(max_tilt, 0.5 * math.pi)
+    rows = [(math.cos(phi), math.sin(phi)), (-math.cos(phi), math.sin(phi))]
+    lo = [0.0, 0.0]
+    half = phi / chords
+    for k in range(chords):
+        mid = -phi + (2 * k + 1) * half
+        rows.append((-math.sin(mid), -math.cos(mid)))  # (sin m, cos m) . T <= max_thrust cos(half)
+        lo.append(-max_thrust * math.cos(half))
+    return np.array(rows), np.array(lo)
 
 
 def state_attachments(state: PoseState) -> np.ndarray:

@@ -1,0 +1,159 @@
+"""What is checked before any search: a request no plan can meet is refused at once, with the reason.
+
+- The drones: each must carry at least its own weight.
+- The start: in the bounds, no overlap beyond max_penetration, touching the
+  environment where the variant requires it, and held motionless by some
+  contact mode within the drone limits (mechanics.Mechanics.static_hold).
+- The goal: the same, for some pose within the goal radius of it (the goal
+  itself, the poses resting on the environment under it, the level hangs of a
+  single cable, and a fixed set of poses spread over the goal ball). A plan
+  must end held motionless, so a goal with no such pose near it has no plan.
+- Some motion leaves the start: the planner's own extension from the start
+  towards the goal and a dozen nearby poses adds a node (every contact mode
+  is tried on each).
+Where the object would hang in the air, the reason compares the drones'
+total thrust with the weight they carry ("object 10 kg + drones 1 kg need
+107.9 N; 2 drones give at most 40 N").
+"""
+from __future__ import annotations
+
+import math
+from typing import List, Optional
+
+import numpy as np
+
+from . import se2
+from .mechanics import Mechanics
+from .scenario import Scenario
+
+#: Poses spread over the goal ball that are tried when the goal pose itself is not held.
+GOAL_SAMPLES = 48
+#: How far (in the metric (3.9)) the motion probes reach from the start.
+PROBE_REACH = 0.3
+
+
+class Infeasible(ValueError):
+    """A request no plan can meet; the message names the pose or the part and says what to change."""
+
+
+def _fmt(q) -> str:
+    return str(np.round(np.asarray(q, float), 4).tolist())
+
+
+def air_thrust_problem(scenario: Scenario) -> Optional[str]:
+    """Why the drones cannot hold the object in the air (their thrusts must carry it and themselves),
+    or None."""
+    g = scenario.gravity
+    m_obj, m_dr = scenario.obj.mass, sum(d.mass for d in scenario.drones)
+    need = (m_obj + m_dr) * g
+    have = sum(d.max_thrust for d in scenario.drones)
+    if have >= need:
+        return None
+    n = len(scenario.drones)
+    return (f"object {m_obj:g} kg + drones {m_dr:g} kg need {need:.1f} N; {n} drone{'s' if n > 1 else ''} "
+            f"give at most {have:.1f} N")
+
+
+def drone_problem(scenario: Scenario) -> Optional[str]:
+    """Why some drone cannot even hover (its max_thrust below its own weight), or None."""
+    for d in scenario.drones:
+        if d.max_thrust < d.mass * scenario.gravity:
+            return (f"{d.name}: max_thrust {d.max_thrust:g} N is below its own weight "
+                    f"{d.mass * scenario.gravity:.2f} N")
+    return None
+
+
+def pose_problem(mech: Mechanics, q) -> Optional[str]:
+    """Why pose q cannot be a waypoint of a plan that ends or starts there, or None: out of the bounds,
+    overlapping, not touching where the variant requires it, or held by no contact mode."""
+    sc = mech.scenario
+    (x0, x1), (y0, y1) = sc.bounds["x"], sc.bounds["y"]
+    if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
+        return f"outside the scenario bounds x {x0}..{x1}, y {y0}..{y1}"
+    st = mech.state(q)
+    if st.max_depth > sc.max_penetration:
+        return f"the object overlaps the environment by {st.max_depth:.4f} m (more than {sc.max_penetration} m)"
+    if sc.require_contact and not st.env:
+        return "the variant requires contact with the environment and the object touches nothing there"
+    mech.last_refusal = None
+    if mech.static_hold(st) is None:
+        return hold_problem(mech, st)
+    return None
+
+
+def hold_problem(mech: Mechanics, st) -> str:
+    """The reason no contact mode holds the object motionless at a state, as specific as it can be."""
+    where = "in the air" if not st.env else f"on {len(st.env)} contact{'s' if len(st.env) > 1 else ''}"
+    if not st.env:
+        thrust = air_thrust_problem(mech.scenario)
+        if thrust:
+            return f"not in static equilibrium {where}: {thrust}"
+    detail = mech.last_refusal or "the cables cannot balance the object's weight and moment there"
+    return f"not in static equilibrium {where}: no contact mode holds it within the drone limits ({detail})"
+
+
+def goal_candidates(mech: Mechanics, goal, radius: float, w_r: float) -> List[np.ndarray]:
+    """Poses within the goal radius (3.9) that a plan may end on, the likeliest first: the goal, the
+    poses resting on the environment under it at angles within the radius, the level hangs of each
+    single cable (attachment straight above the centre of mass), and GOAL_SAMPLES poses spread over
+    the ball (a fixed sequence)."""
+    sc = mech.scenario
+    goal = np.asarray(goal, float)
+    out = [goal]
+    turn = radius / max(w_r, 1e-9)
+    for dth in np.linspace(-turn, turn, 9) * 0.999:
+        th = se2.wrap(goal[2] + dth)
+        y = mech.detector.rest_height(goal[0], th)
+        if y is not None:
+            out.append(np.array([goal[0], y, th]))
+    for d in sc.drones:
+        r = d.attachment - sc.obj.com
+        hang = se2.wrap(math.atan2(r[0], r[1]))  # turned by hang, r points straight up
+        out.append(np.array([goal[0], goal[1], hang]))
+    rng = np.random.default_rng(0)
+    for _ in range(GOAL_SAMPLES):
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u[:2]) + w_r * abs(u[2]) + 1e-12
+        out.append(goal + rng.uniform(0, 0.999 * radius) * u)
+    return [q for q in out if se2.distance(q, goal, w_r) < radius]
+
+
+def goal_problem(mech: Mechanics, goal, radius: float, w_r: float) -> Optional[str]:
+    """Why no plan can end within the goal radius: the goal's own problem when no pose near it is
+    held either; None when some pose there is a valid last waypoint."""
+    own = pose_problem(mech, goal)
+    if own is None:
+        return None
+    for q in goal_candidates(mech, goal, radius, w_r)[1:]:
+        if pose_problem(mech, q) is None:
+            return None
+    return f"{own}; nor is any pose within the goal radius {radius:g} of it"
+
+
+def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: float = 1.0) -> None:
+    """Raise :class:`Infeasible` when the request has no plan for a reason found without searching."""
+    problem = drone_problem(scenario)
+    if problem:
+        raise Infeasible(f"drones: {problem}")
+    problem = pose_problem(mech, start)
+    if problem:
+        raise Infeasible(f"start: {_fmt(start)}: {problem}")
+    problem = goal_problem(mech, goal, radius, w_r)
+    if problem:
+        raise Infeasible(f"goal: {_fmt(goal)}: {problem}")
+
+
+def motion_problem(planner, start, goal) -> Optional[str]:
+    """Why no motion leaves the start, or None: the extension of a fresh planner (make_planner's, not
+    the one that will search) from its root towards the goal and the poses PROBE_REACH away along
+    each axis and some diagonals adds no node."""
+    start = np.asarray(start, float)
+    targets = [np.asarray(goal, float)]
+    for axis in np.vstack([np.eye(3), [[1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1]]]):
+        step = PROBE_REACH * axis / (np.linalg.norm(axis[:2]) + abs(axis[2]))
+        targets += [start + step, start - step]
+    planner.mech.last_refusal = None
+    if any(planner.extend(0, t) for t in targets):
+        return None
+    detail = planner.mech.last_refusal or "every contact mode that moves the object needs forces the cables cannot give"
+    return f"no motion leaves it ({detail})"
