@@ -210,8 +210,10 @@ def _merge(contacts: List[Contact]) -> List[Contact]:
         return contacts
     out: List[Contact] = []
     for c in sorted(contacts, key=lambda k: (round(k.point[0], 6), round(k.point[1], 6), k.shape)):
+        (px, py), (nx, ny) = c.point, c.normal
         for o in out:
-            if np.linalg.norm(o.point - c.point) < MERGE_DISTANCE and o.normal @ c.normal > 0.999:
+            if math.hypot(o.point[0] - px, o.point[1] - py) < MERGE_DISTANCE and \
+                    o.normal[0] * nx + o.normal[1] * ny > 0.999:
                 o.depth = max(o.depth, c.depth)
                 break
         else:
@@ -227,15 +229,19 @@ def _collinear_extremes(contacts: List[Contact]) -> List[Contact]:
     distributions, so every plan stays valid."""
     if len(contacts) < 3:
         return contacts
+    pts = [(float(c.point[0]), float(c.point[1]), float(c.normal[0]), float(c.normal[1])) for c in contacts]
     keep = [True] * len(contacts)
-    for i, a in enumerate(contacts):
-        t = np.array([a.normal[1], -a.normal[0]])
-        line = [j for j, b in enumerate(contacts) if a.normal @ b.normal > 1.0 - 1e-9 and
-                abs(a.normal @ (b.point - a.point)) < COLLINEAR_TOLERANCE]
-        if len(line) < 3 or line[0] != i:
+    done = set()
+    for i, (ax, ay, anx, any_) in enumerate(pts):
+        if i in done:
             continue
-        along = [float(t @ contacts[j].point) for j in line]
-        lo, hi = line[int(np.argmin(along))], line[int(np.argmax(along))]
+        line = [j for j, (bx, by, bnx, bny) in enumerate(pts)
+                if anx * bnx + any_ * bny > 1.0 - 1e-9 and abs(anx * (bx - ax) + any_ * (by - ay)) < COLLINEAR_TOLERANCE]
+        done.update(line)
+        if len(line) < 3:
+            continue
+        along = [any_ * pts[j][0] - anx * pts[j][1] for j in line]  # position along the tangent (n_y, -n_x)
+        lo, hi = line[along.index(min(along))], line[along.index(max(along))]
         for j in line:
             if j not in (lo, hi):
                 keep[j] = False

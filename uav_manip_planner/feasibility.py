@@ -88,8 +88,18 @@ def hold_problem(mech: Mechanics, st) -> str:
         thrust = air_thrust_problem(mech.scenario)
         if thrust:
             return f"not in static equilibrium {where}: {thrust}"
+        if len(mech.scenario.drones) == 1:
+            return (f"not in static equilibrium {where}: one cable holds the object in the air only turned to "
+                    f"{hang_angle(mech.scenario, 0):.4f} rad (its attachment straight above the centre of mass)")
     detail = mech.last_refusal or "the cables cannot balance the object's weight and moment there"
     return f"not in static equilibrium {where}: no contact mode holds it within the drone limits ({detail})"
+
+
+def hang_angle(scenario: Scenario, j: int) -> float:
+    """The object angle at which drone j's attachment is straight above the centre of mass: the one
+    angle a single cable holds the object at in the air."""
+    r = scenario.drones[j].attachment - scenario.obj.com
+    return se2.wrap(math.atan2(r[0], r[1]))
 
 
 def goal_candidates(mech: Mechanics, goal, radius: float, w_r: float) -> List[np.ndarray]:
@@ -106,10 +116,8 @@ def goal_candidates(mech: Mechanics, goal, radius: float, w_r: float) -> List[np
         y = mech.detector.rest_height(goal[0], th)
         if y is not None:
             out.append(np.array([goal[0], y, th]))
-    for d in sc.drones:
-        r = d.attachment - sc.obj.com
-        hang = se2.wrap(math.atan2(r[0], r[1]))  # turned by hang, r points straight up
-        out.append(np.array([goal[0], goal[1], hang]))
+    for j in range(len(sc.drones)):
+        out.append(np.array([goal[0], goal[1], hang_angle(sc, j)]))
     rng = np.random.default_rng(0)
     for _ in range(GOAL_SAMPLES):
         u = rng.normal(size=3)

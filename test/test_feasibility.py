@@ -1,0 +1,66 @@
+"""Requests no plan can meet are refused before any search, at once, with a reason that says what to
+change (feasibility.py); every feasible variant passes the same checks."""
+import copy
+import time
+
+import numpy as np
+import pytest
+
+from uav_manip_planner import api
+from uav_manip_planner.scenario import list_variants, load_scenario
+
+REFUSED = [(s, v) for s, v in list_variants() if load_scenario(s, v).expect == "refused"]
+FEASIBLE = [(s, v) for s, v in list_variants() if load_scenario(s, v).expect == "plan"]
+
+
+def test_the_suite_has_impossible_requests_of_each_kind():
+    assert len(REFUSED) >= 4
+    assert len(FEASIBLE) >= 12 + 13
+
+
+@pytest.mark.parametrize("name,variant", REFUSED)
+def test_impossible_requests_are_refused_at_once(name, variant):
+    t0 = time.process_time()
+    with pytest.raises(ValueError) as e:
+        api.plan(name, variant, time_limit=60)
+    assert time.process_time() - t0 < 5.0  # the benchmark reports the times; 1 s on a quiet machine
+    msg = str(e.value)
+    assert msg.startswith(("start:", "goal:", "drones:")), msg
+
+
+def test_a_load_too_heavy_to_lift_says_how_much_thrust_is_missing():
+    with pytest.raises(ValueError, match=r"goal: .*object 8 kg \+ drones 1 kg need 88\.3 N; 2 drones give at most "
+                                         r"40\.0 N"):
+        api.plan("too_heavy_crate", "lift")
+
+
+def test_a_goal_no_mode_holds_is_refused_and_one_within_reach_is_not():
+    sc = load_scenario("square_with_single_drone", "4")
+    turned = sc.goal + np.array([0.0, 0.0, 0.5])  # one cable cannot hold the square turned in the air
+    with pytest.raises(ValueError, match=r"goal: .*nor is any pose within the goal radius"):
+        api.check_request(sc, sc.start, turned, sc.goal_radius)
+    nearly = sc.goal + np.array([0.0, 0.0, 0.15])  # the level hang is within the radius 0.2 of it
+    api.check_request(sc, sc.start, nearly, sc.goal_radius)
+
+
+def test_a_drone_that_cannot_hover():
+    sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
+    sc.drones[1].max_thrust = 3.0
+    with pytest.raises(ValueError, match=r"drones: drone_1: max_thrust 3 N is below its own weight 4\.91 N"):
+        api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+
+
+def test_a_start_no_motion_leaves():
+    """A heavy box on a sticky table: the table holds it at rest, but the drones can neither lift it,
+    tip it nor drag it."""
+    sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
+    sc.obj.mass = 12.0
+    sc.environment[0].friction = 1.5
+    with pytest.raises(ValueError, match=r"start: .*no motion leaves it"):
+        api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+
+
+@pytest.mark.parametrize("name,variant", FEASIBLE)
+def test_every_feasible_variant_passes_the_checks(name, variant):
+    sc = load_scenario(name, variant)
+    api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
