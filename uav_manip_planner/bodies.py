@@ -30,24 +30,45 @@ from .scenario import HalfPlanes, Scenario
 CABLE_CLEARANCE = 1e-6
 #: Distances are compared with this slack (m): round-off of the placement (3.16).
 SPACING_TOL = 1e-9
-_FEW = 8  # below this many shapes a Python loop over their boxes beats numpy
+_FEW = 8  # up to this many shapes a loop over their boxes beats the grid
+GRID_CELL = 0.5  # m, the cell of ShapeIndex's grid
+GRID_CELLS = 200
 
 
 class ShapeIndex:
-    """Convex polygons (as :class:`HalfPlanes`) with their bounding boxes, for box queries."""
+    """Convex polygons (as :class:`HalfPlanes`) with their bounding boxes, for box queries, through a
+    uniform grid of ``cell`` metres: a query looks at the shapes of the cells it covers only."""
 
-    def __init__(self, polygons: Sequence[np.ndarray]):
+    def __init__(self, polygons: Sequence[np.ndarray], cell: float = GRID_CELL):
         self.planes = [HalfPlanes(p) for p in polygons]
         self.lo = np.array([h.lo for h in self.planes]).reshape(-1, 2)
         self.hi = np.array([h.hi for h in self.planes]).reshape(-1, 2)
+        span = float((self.hi.max(axis=0) - self.lo.min(axis=0)).max()) if self.planes else 0.0
+        self.cell = max(float(cell), span / GRID_CELLS)  # a huge world: at most GRID_CELLS cells a side
+        self._grid: dict = {}
+        for i, h in enumerate(self.planes):
+            for key in self._cells(h.lo[0], h.lo[1], h.hi[0], h.hi[1]):
+                self._grid.setdefault(key, []).append(i)
+
+    def _cells(self, x0: float, y0: float, x1: float, y1: float):
+        c = self.cell
+        for ix in range(math.floor(x0 / c), math.floor(x1 / c) + 1):
+            for iy in range(math.floor(y0 / c), math.floor(y1 / c) + 1):
+                yield ix, iy
 
     def near_indices(self, x0: float, y0: float, x1: float, y1: float) -> List[int]:
-        """The indices of the polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
+        """The indices (ascending) of the polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
         if len(self.planes) <= _FEW:
             return [i for i, h in enumerate(self.planes)
                     if h.lo[0] <= x1 and h.hi[0] >= x0 and h.lo[1] <= y1 and h.hi[1] >= y0]
-        hit = (self.lo[:, 0] <= x1) & (self.hi[:, 0] >= x0) & (self.lo[:, 1] <= y1) & (self.hi[:, 1] >= y0)
-        return np.flatnonzero(hit).tolist()
+        grid, c = self._grid, self.cell
+        if math.floor(x0 / c) == math.floor(x1 / c) and math.floor(y0 / c) == math.floor(y1 / c):
+            found = grid.get((math.floor(x0 / c), math.floor(y0 / c)), ())
+        else:
+            found = sorted({i for key in self._cells(x0, y0, x1, y1) for i in grid.get(key, ())})
+        planes = self.planes
+        return [i for i in found if planes[i].lo[0] <= x1 and planes[i].hi[0] >= x0 and
+                planes[i].lo[1] <= y1 and planes[i].hi[1] >= y0]
 
     def near(self, x0: float, y0: float, x1: float, y1: float) -> List[HalfPlanes]:
         """The polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
@@ -55,7 +76,7 @@ class ShapeIndex:
 
     def contains(self, x: float, y: float, tol: float = 0.0) -> bool:
         """Some polygon contains (x, y) or is within tol of it."""
-        return any(h.contains(x, y, tol) for h in self.near(x - tol, y - tol, x + tol, y + tol))
+        return any(self.planes[i].contains(x, y, tol) for i in self.near_indices(x - tol, y - tol, x + tol, y + tol))
 
 
 def segment_inside(h: HalfPlanes, a, b, clearance: float = CABLE_CLEARANCE) -> bool:
