@@ -64,3 +64,17 @@ def test_a_start_no_motion_leaves():
 def test_every_feasible_variant_passes_the_checks(name, variant):
     sc = load_scenario(name, variant)
     api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+
+
+@pytest.mark.parametrize("name,variant,limit", [("walled", "1", 2.0), ("plank_six_drones", "bridge", 1.0),
+                                                ("terrain_crossing", "keep-contact", 1.5)])
+def test_the_time_limit_bounds_the_whole_request(name, variant, limit):
+    """A search that runs to its time limit answers within it (5%): the checks before the search and
+    the plan's documents included."""
+    target = str(__import__("pathlib").Path(__file__).parent / "data" / "walled.yaml") if name == "walled" else name
+    t0 = time.perf_counter()
+    r = api.plan(target, variant, seed=0, time_limit=limit)
+    wall = time.perf_counter() - t0
+    if not r.success:
+        assert "time limit" in r.reason
+    assert wall <= 1.05 * limit + 0.02, wall

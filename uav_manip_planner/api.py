@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Sequence, Tuple
 
@@ -75,9 +76,12 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     """Plan one scenario variant (a name, a path or a Scenario) and return the documents.
 
     Raises ScenarioError / ValueError for bad input (unknown scenario or
-    planner, bad poses); a search that finds no plan is a result with
-    ``success`` False and the reason.
+    planner, bad poses) and for a request refused before any search
+    (check_request); a search that finds no plan is a result with ``success``
+    False and the reason. ``time_limit`` bounds the whole call, the checks
+    and the plan's documents included.
     """
+    started = time.perf_counter()
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, str(variant))
     opts = options or planner_options(planner)
     if qp_backend:
@@ -88,7 +92,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     mech = Mechanics(sc, QPSolver(opts.qp_backend))
     check_request(sc, q0, q1, radius, mech, opts)
     rrt = make_planner(sc, opts, q0, q1, radius, int(seed), mech)
-    result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop)
+    result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop, started=started)
     waypoints = plan_io.build_waypoints(mech, result)
     request = {"w_r": opts.w_r, "seed": int(seed), "time_limit": time_limit}
     doc = plan_io.build_document(sc, result, mech, opts.name, request, waypoints,

@@ -169,6 +169,8 @@ class TreeResult:
 
 
 ProgressFn = Callable[[int, int, float], None]
+#: The share of a request's time limit the search may use; the rest is for building the plan.
+TIME_LIMIT_SHARE = 0.97
 
 
 class RRT:
@@ -308,10 +310,15 @@ class RRT:
         return self.mech.static_hold(self.mech.state(node.pose), previous, self.opt.max_drone_jump) is not None
 
     def run(self, time_limit: Optional[float] = None, progress: Optional[ProgressFn] = None,
-            should_stop: Optional[Callable[[], bool]] = None) -> TreeResult:
+            should_stop: Optional[Callable[[], bool]] = None, started: Optional[float] = None) -> TreeResult:
         """Algorithm 1's loop: expand until the goal is reached (and ``refine_iterations`` more, to
-        collect cheaper ways to it), the node limit, the time limit or a cancel."""
+        collect cheaper ways to it), the node limit, the time limit or a cancel.
+
+        The time limit counts from ``started`` (a time.perf_counter() value: when the request came,
+        default now), and the search stops at TIME_LIMIT_SHARE of it, leaving the rest for writing the
+        plan: a request is answered within its time limit."""
         t0 = time.perf_counter()
+        t_limit0 = t0 if started is None else started
         solver = self.mech.solver
         s0, sec0 = solver.stats.solves, solver.stats.seconds
         goals: List[int] = []
@@ -326,7 +333,7 @@ class RRT:
         def deadline() -> bool:
             if should_stop is not None and should_stop():
                 stop["reason"] = "cancelled"
-            elif time_limit is not None and time.perf_counter() - t0 > time_limit:
+            elif time_limit is not None and time.perf_counter() - t_limit0 > TIME_LIMIT_SHARE * time_limit:
                 stop["reason"] = f"time limit of {time_limit:g} s reached"
             return stop["reason"] is not None
 
