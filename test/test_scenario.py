@@ -145,3 +145,17 @@ def test_a_scenario_anywhere_uses_the_package_library_and_its_own(tmp_path):
     path.write_text(body.replace("{OBJECT}", "no_such_object"))
     with pytest.raises(ScenarioError, match=r"no_such_object.*known: .*brick.*square"):
         load_scenario(str(path), "1")
+
+
+@pytest.mark.parametrize("where,old,new", [
+    ("variants.1.require_contacts", '"1": {start:', '"1": {require_contacts: true, start:'),
+    ("drones[0].cable_lenght", "cable_length: 1.0,", "cable_lenght: 1.0, cable_length: 1.0,"),
+    ("object.frction", "  friction: 1.0\n", "  friction: 1.0\n  frction: 1.0\n"),
+    ("bounds.z", "bounds: {x: [-1, 5], y: [0, 3]}", "bounds: {x: [-1, 5], y: [0, 3], z: [0, 1]}"),
+])
+def test_a_misspelt_field_is_refused_not_ignored(tmp_path, where, old, new):
+    assert old in GOOD
+    path = tmp_path / "custom.yaml"
+    path.write_text(GOOD.replace(old, new, 1))
+    with pytest.raises(ScenarioError, match=rf"{where.replace('[', '.').replace(']', '.')}: unknown field \(known: "):
+        load_scenario(str(path), "1")

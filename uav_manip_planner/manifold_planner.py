@@ -314,8 +314,11 @@ class ManifoldRRT(RRT):
 
     # ---------------------------------------------------------------- extension (6.1)
     def steer(self, q, target, kind: str = "full") -> np.ndarray:
-        """The wanted body twist towards target: all of it ("full") or its translation (omega = 0,
-        "translation")."""
+        """The wanted body twist towards target: all of it ("full"), its translation (omega = 0,
+        "translation"), or straight up to the target's height ("lift", in the body frame)."""
+        if kind == "lift":
+            up = se2.rotation(q[2]).T @ np.array([0.0, max(0.0, target[1] - q[1])])
+            return np.array([up[0], up[1], 0.0]) / self.opt.vb_time
         v = se2.body_velocity(q, target, self.opt.vb_time)
         if kind == "translation":
             v = np.array([v[0], v[1], 0.0])
@@ -328,6 +331,9 @@ class ManifoldRRT(RRT):
         if np.array_equal(q_rand, self.goal):
             self._goal_tried.add(i_near)
         steers = ["full", "translation"] if self.opt.translation_steer else ["full"]
+        if self.opt.lift_steer and q_rand[1] > near.pose[1] + self.opt.step and (not self.opt.lift_when_blocked or
+                not self._straight_free(st, self.steer(near.pose, q_rand, "translation"), stop=_QUICK_PROBES)):
+            steers.append("lift")  # (the way there is blocked soon:) lift clear first
         # [distance to the wanted motion, v_o, steer kind, [env modes], {env modes: their own v_o}]
         groups: List[list] = []
         for kind in steers:

@@ -52,6 +52,8 @@ class PlannerOptions:
     max_extension: float = 0.0
     max_drone_jump: float = float("inf")
     translation_steer: bool = False
+    lift_steer: bool = False
+    lift_when_blocked: bool = False
     effort_weight: float = 0.0
     shortcut: bool = False
     refine_iterations: int = 0
@@ -121,10 +123,10 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               modes_per_extension=100, land_reach=4.0, goal_connect=6,
                               shortcut_tries=2, goal_motions=2, goal_first=True,
                               goal_extension=8.0, contact_motion=True, goal_cover_radius=0.15,
-                              contact_samples=1.0, lighten=True, switch_cost=2.0, goal_w_r=2.0,
+                              contact_samples=0.7, lighten=True, switch_cost=2.0, goal_w_r=2.0,
                               stick_preference=0.5, stick_merge=2e-3, translation_step=0.3,
                               merge_radius=0.02, event_goals=20, event_radius=3.0,
-                              shortcut_events=True, level_landing=0.1, even_steps=True),
+                              shortcut_events=True, level_landing=0.1, even_steps=True, lift_steer=True),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (manifold_planner.ManifoldRRT.quasi_dynamic_step).

@@ -318,21 +318,47 @@ def _entry(data: dict, lib: dict, key: str, section: str, path: str, lib_path: s
     raise ScenarioError(f"{path}: {key}: {value!r}: must be a name or a mapping")
 
 
+#: The fields each part of a scenario file may have: any other is refused (a misspelt field would
+#: otherwise be silently left out).
+FIELDS = {
+    "": ("name", "description", "environment", "object", "drones", "bounds", "variants", "goal_radius", "gravity",
+         "max_penetration"),
+    "environment": ("name", "description", "shapes"),
+    "shape": ("name", "friction", "vertices"),
+    "object": ("name", "description", "mass", "friction", "polygons"),
+    "drone": ("name", "model", "attachment", "normal", "mass", "max_thrust", "max_tilt", "cable_length", "radius",
+              "max_speed", "max_acceleration"),
+    "bounds": ("x", "y"),
+    "variant": ("description", "start", "goal", "goal_radius", "env_modes", "require_contact", "options", "expect"),
+}
+
+
+def _known_fields(d: dict, part: str, path: str, where: str) -> None:
+    """ScenarioError for a field that the part does not have (FIELDS)."""
+    for key in d:
+        if key not in FIELDS[part]:
+            raise ScenarioError(f"{path}: {where}{key}: unknown field (known: {', '.join(FIELDS[part])})")
+
+
 def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Scenario:
+    _known_fields(data, "", path, "")
     name = _get(data, "name", str, path)
     env_name, env_data, env_path, env_where = _entry(data, lib, "environment", "environments", path, lib_path)
+    _known_fields(env_data, "environment", env_path, env_where)
     shapes_data = _get(env_data, "shapes", list, env_path, env_where)
     environment = []
     for i, s in enumerate(shapes_data):
         w = f"{env_where}shapes[{i}]."
         if not isinstance(s, dict):
             raise ScenarioError(f"{env_path}: {w[:-1]}: {s!r}: must be a mapping")
+        _known_fields(s, "shape", env_path, w)
         environment.append(EnvironmentShape(
             name=_get(s, "name", str, env_path, w),
             friction=_number(s, "friction", env_path, w, lo=0.0),
             vertices=_polygon(_get(s, "vertices", list, env_path, w), env_path, w + "vertices")))
 
     obj_name, obj_data, obj_path, obj_where = _entry(data, lib, "object", "objects", path, lib_path)
+    _known_fields(obj_data, "object", obj_path, obj_where)
     polys = _get(obj_data, "polygons", list, obj_path, obj_where)
     if not polys:
         raise ScenarioError(f"{obj_path}: {obj_where}polygons: []: needs at least one polygon")
@@ -362,7 +388,10 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             if model not in models:
                 raise ScenarioError(f"{path}: {w}model: {model!r}: not defined in {lib_path} (drone_models; "
                                     f"known: {', '.join(sorted(models)) or 'none'})")
+            _known_fields(models[model], "drone", lib["sources"].get(("drone_models", model), lib_path),
+                          f"drone_models.{model}.")
             merged = {**models[model], **dd}
+        _known_fields(dd, "drone", path, w)
         att = _vector(_get(merged, "attachment", list, dpath, dwhere), 2, dpath, dwhere + "attachment")
         if not any(point_in_polygon(att, p, tol=1e-6) for p in polygons):
             raise ScenarioError(f"{path}: {w}attachment: {att.tolist()!r}: outside the object")
@@ -385,6 +414,7 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         raise ScenarioError(f"{path}: drones: {names!r}: drone names must be unique")
 
     bounds_data = _get(data, "bounds", dict, path)
+    _known_fields(bounds_data, "bounds", path, "bounds.")
     bounds = {}
     for axis in ("x", "y"):
         lo_hi = _vector(_get(bounds_data, axis, list, path, "bounds."), 2, path, f"bounds.{axis}")
@@ -401,6 +431,7 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     w = f"variants.{variant}."
     if not isinstance(v, dict):
         raise ScenarioError(f"{path}: variants.{variant}: {v!r}: must be a mapping")
+    _known_fields(v, "variant", path, w)
     env_modes = tuple(_get(v, "env_modes", list, path, w, default=list(ENV_MODES)))
     for m in env_modes:
         if m not in ENV_MODES:
