@@ -88,14 +88,15 @@ def test_quasi_dynamic_step_respects_cones_and_mode_velocities():
 
 
 def _dynamic_plan():
-    """The first of the seeds 0-7 whose quasidynamic plan of square_with_single_drone 5 takes a
-    quasi-dynamic step (the planner takes one only where no static forces hold the square)."""
-    for seed in range(8):
+    """The first of the seeds 0-15 whose quasidynamic plan of square_with_single_drone 5 takes a
+    quasi-dynamic step (the planner takes one only where no static forces hold the square; seeds 9
+    and 13 of 0-15 do)."""
+    for seed in range(16):
         r = planned("square_with_single_drone", "5", "quasidynamic", seed)
         assert r.success, r.reason
         if any("quasi_dynamic" in w for w in r.document["waypoints"]):
             return r
-    pytest.fail("no quasi-dynamic step in 8 seeds of square_with_single_drone 5")
+    pytest.fail("no quasi-dynamic step in 16 seeds of square_with_single_drone 5")
 
 
 def test_quasi_dynamic_plan_is_valid_version_2():

@@ -331,7 +331,8 @@ class ManifoldRRT(RRT):
         if np.array_equal(q_rand, self.goal):
             self._goal_tried.add(i_near)
         steers = ["full", "translation"] if self.opt.translation_steer else ["full"]
-        if self.opt.lift_steer and q_rand[1] > near.pose[1] + self.opt.step and (not self.opt.lift_when_blocked or
+        if self.opt.lift_steer and not np.array_equal(q_rand, self.goal) and q_rand[1] > near.pose[1] + self.opt.step \
+                and (not self.opt.lift_when_blocked or
                 not self._straight_free(st, self.steer(near.pose, q_rand, "translation"), stop=_QUICK_PROBES)):
             steers.append("lift")  # (the way there is blocked soon:) lift clear first
         # [distance to the wanted motion, v_o, steer kind, [env modes], {env modes: their own v_o}]
