@@ -630,8 +630,8 @@ def test_recorder_error_is_reported_and_the_answer_kept(ros_env, scenario, tmp_p
     try:
         req = GetPlan.Request(start=cv.pose_stamped_to_msg(scenario.start, "world"),
                               goal=cv.pose_stamped_to_msg(scenario.goal, "world"))
-        res = node._on_plan(req, GetPlan.Response())
-        assert len(res.plan.poses) > 0
+        plan = node.answer(req, timeout=60.0)
+        assert len(plan.poses) > 0
         done = [s for s in seen if s[2].get("state") == "done"]
         assert len(done) == 1
         level, message, values = done[0]
@@ -673,15 +673,15 @@ def test_two_drone_paths_follow_the_document(ros_env, monkeypatch):
         Parameter("scenario", value="square_on_surface"), Parameter("variant", value="1")])
     try:
         req = GetPlan.Request(start=cv.pose_stamped_to_msg(sc.start, ""), goal=cv.pose_stamped_to_msg(sc.goal, ""))
-        obj = node._on_plan(req, GetPlan.Response()).plan
-        d0 = node._on_plan(req, GetPlan.Response(), drone="drone_0").plan
-        d1 = node._on_plan(req, GetPlan.Response(), drone="drone_1").plan
+        obj = node.answer(req, timeout=60.0)
+        d0 = node.answer(req, "drone_0", timeout=60.0)
+        d1 = node.answer(req, "drone_1", timeout=60.0)
         assert len(calls) == 1
         np.testing.assert_allclose(cv.path_from_msg(obj), poses, atol=1e-12)
         np.testing.assert_allclose(cv.path_from_msg(d0)[:, :2], [dp[0] for dp in drones], atol=0)
         np.testing.assert_allclose(cv.path_from_msg(d1)[:, :2], [dp[1] for dp in drones], atol=0)
         assert cv.path_stamps_from_msg(obj) == cv.path_stamps_from_msg(d0) == cv.path_stamps_from_msg(d1)
-        unknown = node._on_plan(req, GetPlan.Response(), drone="drone_7").plan
+        unknown = node.answer(req, "drone_7", timeout=60.0)
         assert len(unknown.poses) == 0
     finally:
         node.stop()

@@ -22,6 +22,35 @@ def latched_qos(depth: int = 1) -> QoSProfile:
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+#: Requests a plan service keeps queued before the middleware drops new ones (docs/reliability.md).
+SERVICE_QUEUE_DEPTH = 1000
+#: The longest frame id a request may carry.
+MAX_FRAME_ID_CHARS = 256
+
+
+def service_qos(depth: int = SERVICE_QUEUE_DEPTH) -> QoSProfile:
+    """Reliable, volatile QoS of the plan services: a request queue of ``depth`` (the default 10 drops
+    requests that arrive while the executor is busy)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def clip(text: Any, limit: int = 120) -> str:
+    """``text`` as a string of at most about ``limit`` characters (the middle left out, its length said)."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    keep = max(8, limit // 2 - 12)
+    return f"{text[:keep]}...({len(text)} characters)...{text[-keep:]}"
+
+
+def check_request_frame(field: str, frame_id: str) -> None:
+    """ValueError for a request frame id longer than MAX_FRAME_ID_CHARS (the frame itself is checked
+    against the node's by the conversions)."""
+    if len(frame_id) > MAX_FRAME_ID_CHARS:
+        raise ValueError(f"{field} {clip(frame_id, 40)!r}: longer than {MAX_FRAME_ID_CHARS} characters")
+
+
 _FRAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_/]*$")
 _TOKEN_BAD = re.compile(r"[^A-Za-z0-9_]")
 
@@ -126,8 +155,9 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
     executor threads do. The node's ``stop()`` (if any) is then called, the
     executor shut down and the context with it; a watchdog started at the
     signal makes the process exit with code 0 after ``exit_deadline`` seconds
-    even if a thread hangs. Returns the exit code (1 when the node could not be
-    created).
+    even if a thread hangs. Returns the exit code: 0 after a signal, 1 when
+    the node could not be created or the executor stopped by itself (an
+    exception in it, e.g. MemoryError).
     """
     import signal
 
@@ -145,6 +175,7 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
     executor = MultiThreadedExecutor(num_threads=num_threads or 4)
     executor.add_node(node)
     stop, signalled = threading.Event(), threading.Event()
+    crashed: List[BaseException] = []
 
     def on_signal(signum, frame) -> None:
         signalled.set()
@@ -158,9 +189,9 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
             executor.spin()
         except ExternalShutdownException:
             pass
-        except Exception:  # noqa: BLE001 - the executor torn down under a spin that is stopping
+        except BaseException as exc:  # noqa: BLE001 - reported below; exit code 1
             if not signalled.is_set():
-                raise
+                crashed.append(exc)
         finally:
             stop.set()
 
@@ -186,4 +217,8 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
         rclpy.try_shutdown()
         spinner.join(0.5)
         watchdog.cancel()
+    if crashed:
+        exc = crashed[0]
+        sys.stderr.write(f"error: the executor stopped: {type(exc).__name__}: {clip(exc, 300)}\n")
+        return 1
     return 0

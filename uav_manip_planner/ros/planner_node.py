@@ -17,29 +17,29 @@ Interface (``~`` is the node's name, ``/uav_manip_planner`` by default):
   (``visualization_msgs/MarkerArray``), ``~/status``
   (``diagnostic_msgs/DiagnosticStatus``, keeps the last 10).
 
-Threading: planning runs in one worker thread; service callbacks (a
-reentrant group of a multi-threaded executor) validate the request, then
-wait for its job, so the node answers parameter services and bad requests
-while it plans. A request identical to a queued or running one joins it;
-others are queued up to ``max_queued_requests``, beyond that refused with a
-status. SIGINT/SIGTERM abort the running plan (``should_stop``) and the node
-exits within 2 s.
+Threading: planning runs in one worker thread (:mod:`.jobs`); the plan
+services are coroutines: a request is checked at once and then awaits its
+job without holding an executor thread, so every request is answered (a
+plan, or a prompt refusal on ``~/status`` saying why and when to retry) and
+the node answers parameter services and bad requests while it plans. The
+plan services keep up to ``SERVICE_QUEUE_DEPTH`` requests in their queues
+(docs/reliability.md). A request identical to a queued or running one joins
+it; others are queued up to ``max_queued_requests``, beyond that refused
+with a status. SIGINT/SIGTERM abort the running plan and the node exits
+within 2 s.
 
 No physics here: requests are checked with ``api.check_request`` and planned
 with ``api.plan``; :mod:`.conversions` turns the plan document into messages.
 """
 from __future__ import annotations
 
-import collections
-import itertools
 import math
 import os
-import queue
 import sys
 import threading
 import time
 import traceback
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from functools import partial
 from typing import Any, Dict, List, Optional, Tuple
 
@@ -50,15 +50,17 @@ from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future
 from visualization_msgs.msg import MarkerArray
 
-from . import common, conversions as cv
+from . import common, conversions as cv, jobs
 
 NODE_NAME = "uav_manip_planner"
 STATUS_NAME = "uav_manip_planner: plan"
-#: Executor threads. Each waiting plan request holds one; two are kept for parameters and bad requests.
-NUM_THREADS = 16
-MAX_WAITING = NUM_THREADS - 2
+#: Executor threads (waiting plan requests hold none).
+NUM_THREADS = 4
+#: The largest max_queued_requests.
+MAX_QUEUED = 64
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 
@@ -89,46 +91,16 @@ def _descriptors() -> Dict[str, Any]:
         "seed": c.integer_descriptor("random seed of the planner (same seed, same plan)", 0, 2**31 - 1),
         "time_limit": c.double_descriptor("planning time limit of one request, s", 0.0, 86400.0, "> 0"),
         "goal_radius": c.double_descriptor(
-            "goal radius used when a request's tolerance is 0; 0 = the scenario variant's", 0.0, 1000.0, ">= 0"),
+            "goal radius used when a request's tolerance is 0; 0 = the scenario variant's", 0.0,
+            jobs.MAX_GOAL_RADIUS, ">= 0"),
         "frame_id": c.string_descriptor("frame of every published pose and of the requests (empty also accepted)",
                                         "a valid frame name"),
         "record_dir": c.string_descriptor("folder for one MCAP log per planned request; empty: no log"),
         "waypoint_period": c.double_descriptor("seconds between the stamps of consecutive path waypoints",
                                                0.0, 3600.0, "> 0"),
         "max_queued_requests": c.integer_descriptor(
-            "plan requests waiting behind the running one before new ones are refused", 0, MAX_WAITING - 1),
+            "plan requests waiting behind the running one before new ones are refused", 0, MAX_QUEUED),
     }
-
-
-@dataclass
-class Outcome:
-    """The answer to one planned request (or a refusal): paths, markers, status."""
-
-    request_id: int
-    success: bool
-    reason: str
-    object_path: Path
-    drone_paths: Dict[str, Path]
-    level: bytes = OK
-    values: Dict[str, Any] = field(default_factory=dict)
-    cacheable: bool = True
-
-
-@dataclass
-class Job:
-    """One request to plan: its inputs and, once ``done`` is set, its outcome."""
-
-    request_id: int
-    key: Tuple
-    settings: Settings
-    scenario: Any
-    start: np.ndarray
-    goal: np.ndarray
-    goal_radius: Optional[float]  # None: the scenario's
-    drone_tokens: List[str]
-    request_text: str = ""
-    done: threading.Event = field(default_factory=threading.Event)
-    outcome: Optional[Outcome] = None
 
 
 def _tolerance(value: float) -> float:
@@ -145,15 +117,7 @@ class PlannerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         self._fqn = self.get_fully_qualified_name()
-        self._lock = threading.RLock()
-        self._stop = threading.Event()
-        self._request_ids = itertools.count(1)
-        self._cache: "collections.OrderedDict[Tuple, Outcome]" = collections.OrderedDict()
-        self._cache_size = 16
-        self._jobs: Dict[Tuple, Job] = {}      # queued or running, by key
-        self._queue: "queue.Queue[Job]" = queue.Queue()
-        self._running: Optional[Job] = None
-        self._waiting = 0
+        self._lock = threading.RLock()       # guards settings, scenario and the drone interfaces
         self._pending: Optional[Tuple[Settings, Any]] = None
         self._cb = ReentrantCallbackGroup()
         self._drone_services: Dict[str, Any] = {}
@@ -177,11 +141,16 @@ class PlannerNode(Node):
         self._plan_markers_pub = self.create_publisher(MarkerArray, "~/plan_markers", latched)
         self._tree_markers_pub = self.create_publisher(MarkerArray, "~/tree_markers", latched)
         self._status_pub = self.create_publisher(DiagnosticStatus, "~/status", common.latched_qos(10))
-        self._plan_srv = self.create_service(GetPlan, "~/plan", self._on_plan, callback_group=self._cb)
+        # waiting requests are coroutines woken by this guard condition (and the timer, should a wake be missed)
+        self._wake = self.create_guard_condition(lambda: None, callback_group=self._cb)
+        self._wake_timer = self.create_timer(0.25, lambda: None, callback_group=self._cb)
+        self.jobs = jobs.JobRunner(on_start=self._job_started, on_progress=self._job_progress,
+                                   on_finish=self._job_finished, log=self._log_error,
+                                   max_queued=settings.max_queued_requests)
+        self._plan_srv = self.create_service(GetPlan, "~/plan", self._on_plan, callback_group=self._cb,
+                                             qos_profile=common.service_qos())
         self._sync_drones()
 
-        self._worker = threading.Thread(target=self._worker_loop, name="planner", daemon=True)
-        self._worker.start()
         self._publish_status(OK, f"ready: scenario {scenario.name} variant {settings.variant}",
                              {"state": "ready", "scenario": scenario.name, "variant": settings.variant,
                               "drones": ",".join(d.name for d in scenario.drones)})
@@ -189,6 +158,12 @@ class PlannerNode(Node):
             f"ready: scenario {scenario.name!r} variant {settings.variant!r}, drones "
             f"{[d.name for d in scenario.drones]}, services {self.resolve_service_name('~/plan')} and "
             f"{[self.resolve_service_name(f'~/{t}/plan') for t in self._drone_tokens]}")
+
+    def _log_error(self, text: str) -> None:
+        try:
+            self.get_logger().error(text)
+        except Exception:  # noqa: BLE001 - the context may be gone at shutdown
+            sys.stderr.write(f"[{self._fqn}] {text}\n")
 
     # ------------------------------------------------------------------ parameters
 
@@ -210,12 +185,11 @@ class PlannerNode(Node):
             raise ValueError(str(exc).strip("'\"")) from None
         common.check_positive("time_limit", s.time_limit)
         common.check_positive("waypoint_period", s.waypoint_period)
-        if not (math.isfinite(s.goal_radius) and s.goal_radius >= 0):
-            raise ValueError(f"goal_radius must be >= 0 (0: the scenario's), got {s.goal_radius!r}")
+        jobs.check_goal_radius("goal_radius", s.goal_radius, "the scenario's")
         if s.seed < 0:
             raise ValueError(f"seed must be >= 0, got {s.seed}")
-        if not 0 <= s.max_queued_requests < MAX_WAITING:
-            raise ValueError(f"max_queued_requests must be in [0, {MAX_WAITING - 1}], got {s.max_queued_requests}")
+        if not 0 <= s.max_queued_requests <= MAX_QUEUED:
+            raise ValueError(f"max_queued_requests must be in [0, {MAX_QUEUED}], got {s.max_queued_requests}")
         common.check_frame_id(s.frame_id)
         common.check_record_dir(s.record_dir)
         if not s.scenario:
@@ -225,25 +199,31 @@ class PlannerNode(Node):
             try:
                 scenario = api.load_scenario(s.scenario, s.variant)
             except (ValueError, OSError) as exc:  # ScenarioError is a ValueError
-                raise ValueError(f"scenario {s.scenario!r} variant {s.variant!r}: {exc}") from None
+                raise ValueError(f"scenario {common.clip(s.scenario)!r} variant {common.clip(s.variant)!r}: "
+                                 f"{exc}") from None
         return s, scenario
 
     def _on_set_parameters(self, params) -> SetParametersResult:
-        """Validate a parameter change as a whole (the new values with the unchanged ones)."""
+        """Validate a parameter change as a whole (the new values with the unchanged ones).
+
+        A new scenario is loaded here without holding the node's lock, so the
+        plan services keep answering meanwhile (scenario files are bounded:
+        ``scenario.MAX_FILE_BYTES``)."""
         with self._lock:
             values = {f.name: getattr(self._settings, f.name) for f in fields(Settings)}
-            changed = {p.name for p in params if p.name in values}
-            for p in params:
-                if p.name in values:
-                    values[p.name] = p.value
-            try:
-                settings, scenario = self._validate(values, reload=bool(changed & {"scenario", "variant"}))
-            except ValueError as exc:
-                reason = str(exc)
-                if len(changed & {"scenario", "variant"}) == 1 and "no such variant" in reason:
-                    reason += " (to change both, set 'scenario' and 'variant' in one set_parameters_atomically call)"
-                self.get_logger().warn(f"parameter change refused: {reason}")
-                return SetParametersResult(successful=False, reason=reason)
+        changed = {p.name for p in params if p.name in values}
+        for p in params:
+            if p.name in values:
+                values[p.name] = p.value
+        try:
+            settings, scenario = self._validate(values, reload=bool(changed & {"scenario", "variant"}))
+        except ValueError as exc:
+            reason = str(exc)
+            if len(changed & {"scenario", "variant"}) == 1 and "no such variant" in reason:
+                reason += " (to change both, set 'scenario' and 'variant' in one set_parameters_atomically call)"
+            self.get_logger().warn(f"parameter change refused: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+        with self._lock:
             self._pending = (settings, scenario)
         return SetParametersResult(successful=True)
 
@@ -256,6 +236,7 @@ class PlannerNode(Node):
             self._pending = None
             new_scenario = scenario is not self._scenario
             self._settings, self._scenario = settings, scenario
+            self.jobs.set_max_queued(settings.max_queued_requests)
             if new_scenario:
                 self._sync_drones()
         if new_scenario:
@@ -271,20 +252,19 @@ class PlannerNode(Node):
             if tok not in tokens:
                 self.destroy_service(self._drone_services.pop(tok))
                 self.destroy_publisher(self._drone_publishers.pop(tok))
-        for i, tok in enumerate(tokens):
+        for tok in tokens:
             if tok not in self._drone_services:
                 self._drone_publishers[tok] = self.create_publisher(Path, f"~/{tok}/path", common.latched_qos())
                 self._drone_services[tok] = self.create_service(
-                    GetPlan, f"~/{tok}/plan", partial(self._on_plan, drone=tok), callback_group=self._cb)
+                    GetPlan, f"~/{tok}/plan", partial(self._on_plan, drone=tok), callback_group=self._cb,
+                    qos_profile=common.service_qos())
         self._drone_tokens = tokens
 
     # ------------------------------------------------------------------ status
 
     def _publish_status(self, level: bytes, message: str, values: Dict[str, Any]) -> None:
-        if self._stop.is_set():
-            return  # the context is going down: nothing can be published any more
-        msg = DiagnosticStatus(level=level, name=STATUS_NAME, message=message, hardware_id=NODE_NAME,
-                               values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
+        msg = DiagnosticStatus(level=level, name=STATUS_NAME, message=message, hardware_id=self._fqn,
+                               values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
         try:
             self._status_pub.publish(msg)
         except Exception:  # noqa: BLE001 - the context may be shutting down
@@ -300,184 +280,172 @@ class PlannerNode(Node):
         return Path(header=cv.header(frame_id, self._now_ns()))
 
     def _reject(self, request_id: int, reason: str, frame_id: str, drone: Optional[str],
-                level: bytes = ERROR, state: str = "rejected", request_text: str = "") -> Path:
+                level: bytes = ERROR, state: str = "rejected", request_text: str = "",
+                retry_after_s: Optional[float] = None) -> Path:
         what = "rejected" if state == "rejected" else "refused"
-        if self._stop.is_set():
+        if self.jobs.stopped:
             return self._empty_path(frame_id)
         self.get_logger().warn(f"request {request_id}{' (' + drone + ')' if drone else ''} {what}: {reason}")
-        self._publish_status(level, f"request {request_id} {what}: {reason}",
-                             {"request_id": request_id, "state": state, "success": False, "reason": reason,
-                              "service": drone or "plan", "planning_time_s": 0.0, "tree_nodes": 0,
-                              "request": request_text})
+        values = {"request_id": request_id, "state": state, "success": False, "reason": reason,
+                  "service": drone or "plan", "planning_time_s": 0.0, "tree_nodes": 0, "request": request_text}
+        if retry_after_s is not None:
+            values["retry_after_s"] = retry_after_s
+        self._publish_status(level, f"request {request_id} {what}: {reason}", values)
         return self._empty_path(frame_id)
 
     # ------------------------------------------------------------------ services
 
-    def _on_plan(self, request: GetPlan.Request, response: GetPlan.Response, drone: Optional[str] = None):
-        """``~/plan`` and ``~/<drone>/plan``: validate, then answer from the cache or the job's result."""
+    async def _on_plan(self, request: GetPlan.Request, response: GetPlan.Response, drone: Optional[str] = None):
+        """``~/plan`` and ``~/<drone>/plan``: check, submit, then await the job without holding a thread."""
         try:
-            response.plan = self._answer(request, drone)
+            ticket, answer = self._submit(request, drone)
+            if ticket is not None:
+                if not ticket.done():
+                    future = Future()
+                    ticket.add_done_callback(lambda _t: self._resolve(future))
+                    await future
+                answer = self._reply(ticket, drone)
+            response.plan = answer
         except Exception as exc:  # noqa: BLE001 - a service callback must never raise
-            self.get_logger().error(f"plan request failed: {exc}\n{traceback.format_exc()}")
+            self._log_error(f"plan request failed: {type(exc).__name__}: {exc}\n{traceback.format_exc()}")
             response.plan = Path()
         return response
 
-    def _answer(self, request: GetPlan.Request, drone: Optional[str]) -> Path:
+    def _resolve(self, future: Future) -> None:
+        """Worker thread: a waiting request's job is done; wake the executor to resume it."""
+        future.set_result(True)
+        try:
+            self._wake.trigger()
+        except Exception:  # noqa: BLE001 - destroyed at shutdown; the timer wakes it otherwise
+            pass
+
+    def answer(self, request: GetPlan.Request, drone: Optional[str] = None, timeout: Optional[float] = None) -> Path:
+        """The answer to ``request`` on ``~/plan`` (``drone`` None) or ``~/<drone>/plan``, blocking
+        (for in-process use: the services do the same without blocking)."""
+        ticket, answer = self._submit(request, drone)
+        if ticket is None:
+            return answer
+        if not ticket.wait(timeout):
+            ticket.cancel("no answer within the caller's timeout")
+        return self._reply(ticket, drone)
+
+    def _submit(self, request: GetPlan.Request, drone: Optional[str]):
+        """Check a request and submit it: (ticket, None), or (None, empty path) after a refusal."""
+        request_id = self.jobs.next_request_id()
         with self._lock:
-            request_id = next(self._request_ids)
             settings, scenario = self._settings, self._scenario
             tokens = list(self._drone_tokens)
         frame = settings.frame_id
-        text = cv.describe_request(request)
+        text = common.clip(cv.describe_request(request), 600)
         reject = partial(self._reject, request_id, frame_id=frame, drone=drone, request_text=text)
-        if self._stop.is_set():
-            return reject("node is shutting down", level=WARN, state="refused")
+        if self.jobs.stopped:
+            return None, reject("node is shutting down", level=WARN, state="refused")
         if drone is not None and drone not in tokens:
-            return reject(f"drone {drone!r} is not in scenario {scenario.name!r}")
+            return None, reject(f"drone {drone!r} is not in scenario {scenario.name!r}")
         try:
+            for what, ps in (("start", request.start), ("goal", request.goal)):
+                common.check_request_frame(f"{what}.header.frame_id", ps.header.frame_id)
             start = cv.pose_stamped_from_msg(request.start, frame, "start")
             goal = cv.pose_stamped_from_msg(request.goal, frame, "goal")
             tol = _tolerance(request.tolerance)
-            if not math.isfinite(tol) or tol < 0:
-                raise ValueError(f"tolerance {request.tolerance!r} must be a finite goal radius >= 0 "
-                                 f"(0: the goal_radius parameter)")
+            jobs.check_goal_radius("tolerance", tol, "the goal_radius parameter")
             radius = tol if tol > 0 else (settings.goal_radius if settings.goal_radius > 0 else None)
-            common.api().check_request(scenario, start, goal, radius if radius is not None else scenario.goal_radius)
+            job_request = jobs.make_request(
+                scenario, settings.variant, settings.planner, settings.seed, settings.time_limit, start, goal,
+                radius, extra_key=(settings.frame_id, settings.waypoint_period),
+                context={"settings": settings, "drone_tokens": tokens}, text=text)
         except ValueError as exc:
-            return reject(str(exc))
-
-        key = (settings.scenario, settings.variant, settings.planner, settings.seed, settings.time_limit,
-               settings.frame_id, settings.waypoint_period, tuple(start.tolist()), tuple(goal.tolist()), radius)
-        with self._lock:
-            cached = self._cache.get(key)
-            job = self._jobs.get(key)
-            if cached is not None:
-                self._cache.move_to_end(key)
-            elif self._waiting >= MAX_WAITING:  # each waiting request holds an executor thread
-                return reject(f"planner busy: {self._waiting} requests are waiting for plans; call again later",
-                              level=WARN, state="refused")
-            elif job is None:
-                queued = len(self._jobs) - (1 if self._running is not None else 0)
-                if queued >= settings.max_queued_requests and self._jobs:
-                    return reject(
-                        f"planner busy: request {self._running.request_id if self._running else '?'} "
-                        f"is planning and {queued} wait (max_queued_requests={settings.max_queued_requests}); "
-                        f"call again later", level=WARN, state="refused")
-                job = Job(request_id, key, settings, scenario, start, goal, radius, tokens, text)
-                self._jobs[key] = job
-                position = queued + (1 if self._running is not None else 0)
-                self._queue.put(job)
-                if position:
-                    self._publish_status(OK, f"request {request_id} queued behind {position} request(s)",
-                                         {"request_id": request_id, "state": "queued", "position": position,
-                                          "request": text})
-            if cached is None:
-                self._waiting += 1
-        if cached is not None:
-            return self._reply(request_id, cached, drone, cached.request_id, text)
+            return None, reject(common.clip(str(exc), 400))
         try:
-            while not job.done.wait(0.05):
-                if self._stop.is_set():
-                    return reject("node is shutting down", level=WARN, state="refused")
-        finally:
-            with self._lock:
-                self._waiting -= 1
-        return self._reply(request_id, job.outcome, drone, job.request_id, text)
+            ticket = self.jobs.submit(job_request, request_id)
+        except jobs.Refused as exc:
+            state = "rejected" if exc.code == "bad_request" else "refused"
+            return None, reject(exc.reason, level=WARN if state == "refused" else ERROR, state=state,
+                                retry_after_s=exc.retry_after_s)
+        if not ticket.from_cache and ticket.planned_by == request_id:
+            position = ticket.position
+            if position:
+                self._publish_status(OK, f"request {request_id} queued behind {position} request(s)",
+                                     {"request_id": request_id, "state": "queued", "position": position,
+                                      "request": text})
+        return ticket, None
 
-    def _reply(self, request_id: int, outcome: Outcome, drone: Optional[str], from_request: int,
-               request_text: str) -> Path:
-        """The path of ``drone`` (None: the object) from an outcome; a status unless this is the planned request."""
-        path = outcome.object_path if drone is None else outcome.drone_paths.get(drone, Path())
-        if request_id != from_request:
-            values = dict(outcome.values)
-            values.update(request_id=request_id, planned_by_request=from_request, service=drone or "plan",
-                          state="answered from cache", request=request_text)
-            self._publish_status(outcome.level, f"request {request_id}: answered from the plan of request "
-                                 f"{from_request}: {outcome.reason}", values)
+    def _reply(self, ticket: "jobs.Ticket", drone: Optional[str]) -> Path:
+        """The path of ``drone`` (None: the object) from a ticket's outcome; a status unless this is
+        the planned request."""
+        outcome = ticket.outcome
+        data = outcome.data if outcome is not None else {}
+        frame = self._settings.frame_id
+        if outcome is None or "object_path" not in data:
+            return self._empty_path(frame)
+        path = data["object_path"] if drone is None else data["drone_paths"].get(drone, Path())
+        if ticket.request_id != outcome.request_id and outcome.state == jobs.DONE:
+            values = dict(data.get("values", {}))
+            values.update(request_id=ticket.request_id, planned_by_request=outcome.request_id,
+                          service=drone or "plan", state="answered from cache",
+                          request=(ticket.job.request.text if ticket.job is not None else values.get("request", "")))
+            self._publish_status(data.get("level", OK), f"request {ticket.request_id}: answered from the plan "
+                                 f"of request {outcome.request_id}: {outcome.reason}", values)
         return path
 
-    # ------------------------------------------------------------------ planning
+    # ------------------------------------------------------------------ planning (worker thread)
 
-    def _worker_loop(self) -> None:
-        while not self._stop.is_set():
-            try:
-                job = self._queue.get(timeout=0.1)
-            except queue.Empty:
-                continue
-            with self._lock:
-                self._running = job
-            try:
-                job.outcome = self._plan(job)
-            except Exception as exc:  # noqa: BLE001 - report, never lose the answer
-                self.get_logger().error(f"request {job.request_id}: planner error: {exc}\n{traceback.format_exc()}")
-                job.outcome = Outcome(job.request_id, False, f"planner error: {exc}",
-                                      self._empty_path(job.settings.frame_id), {}, ERROR,
-                                      {"request_id": job.request_id, "success": False}, cacheable=False)
-                self._publish_status(ERROR, f"request {job.request_id}: planner error: {exc}", job.outcome.values)
-            finally:
-                with self._lock:
-                    self._running = None
-                    self._jobs.pop(job.key, None)
-                    if job.outcome is not None and job.outcome.cacheable:
-                        self._cache[job.key] = job.outcome
-                        while len(self._cache) > self._cache_size:
-                            self._cache.popitem(last=False)
-                job.done.set()
-
-    def _plan(self, job: Job) -> Outcome:
-        """Run api.plan for a job, publish its paths and markers, record it, and return the outcome."""
-        s, sc = job.settings, job.scenario
-        log = self.get_logger()
-        log.info(f"request {job.request_id}: planning {sc.name} variant {s.variant} from {job.start.tolist()} "
-                 f"to {job.goal.tolist()} (planner {s.planner}, seed {s.seed}, time limit {s.time_limit} s)")
+    def _job_started(self, job: "jobs.Job") -> None:
+        r, s = job.request, job.request.context["settings"]
+        self.get_logger().info(
+            f"request {job.request_id}: planning {r.scenario.name} variant {r.variant} from {r.start.tolist()} "
+            f"to {r.goal.tolist()} (planner {r.planner}, seed {r.seed}, time limit {r.time_limit} s)")
         self._publish_status(OK, f"request {job.request_id}: planning",
                              {"request_id": job.request_id, "state": "planning"})
-        last = [time.monotonic()]
+        job.last_status = time.monotonic()
 
-        def progress(nodes: int, sampled: int, min_goal_distance: float) -> None:
-            now = time.monotonic()
-            if now - last[0] >= 1.0:
-                last[0] = now
-                self._publish_status(OK, f"request {job.request_id}: planning, {nodes} nodes",
-                                     {"request_id": job.request_id, "state": "planning", "tree_nodes": nodes,
-                                      "sampled_nodes": sampled, "min_goal_distance": min_goal_distance})
+    def _job_progress(self, job: "jobs.Job", p: "jobs.Progress") -> None:
+        now = time.monotonic()
+        if now - getattr(job, "last_status", 0.0) >= 1.0:
+            job.last_status = now
+            self._publish_status(OK, f"request {job.request_id}: planning, {p.tree_nodes} nodes",
+                                 {"request_id": job.request_id, "state": "planning", "tree_nodes": p.tree_nodes,
+                                  "sampled_nodes": p.sampled_nodes, "min_goal_distance": p.min_goal_distance})
 
-        t0 = time.monotonic()
-        result = common.api().plan(sc, s.variant, planner=s.planner, seed=s.seed, time_limit=s.time_limit,
-                                   start=job.start, goal=job.goal, goal_radius=job.goal_radius,
-                                   progress=progress, should_stop=self._stop.is_set)
-        wall = time.monotonic() - t0
+    def _job_finished(self, job: "jobs.Job", outcome: "jobs.Outcome") -> None:
+        """Build the answer's paths, publish them with the markers, record the MCAP log, log and
+        publish the status; everything goes into ``outcome.data``."""
+        req = job.request
+        s, tokens = req.context["settings"], req.context["drone_tokens"]
+        if outcome.state == "cancelled":  # shutting down: the context may be gone, report on stderr only
+            sys.stderr.write(f"[{self._fqn}] request {job.request_id}: planning cancelled ({outcome.reason}) "
+                             f"after {outcome.wall_time_s:.2f} s\n")
+            return
+        if outcome.state == "error":
+            values = {"request_id": job.request_id, "state": "error", "success": False, "reason": outcome.reason,
+                      "request": req.text}
+            self._publish_status(ERROR, f"request {job.request_id}: {outcome.reason}", values)
+            return
+        result, sc, log = outcome.result, req.scenario, self.get_logger()
         doc = result.document or {}
         stats = doc.get("stats", {})
-        cancelled = self._stop.is_set() and not result.success
-        if cancelled:  # shutting down: the context is gone, report on stderr only
-            sys.stderr.write(f"[{self._fqn}] request {job.request_id}: planning cancelled by shutdown "
-                             f"after {wall:.2f} s\n")
-            empty = Path(header=cv.header(s.frame_id, time.time_ns()))
-            return Outcome(job.request_id, False, result.reason, empty, {t: empty for t in job.drone_tokens},
-                           WARN, {"request_id": job.request_id, "state": "cancelled"}, cacheable=False)
+        wall = outcome.wall_time_s
         t0_ns = self._now_ns()
         waypoints = doc.get("waypoints", []) if result.success else []
         if waypoints:
             poses = np.array([w["object_pose"] for w in waypoints], dtype=float)
             object_path = cv.object_path_to_msg(poses, s.frame_id, t0_ns, s.waypoint_period)
             drone_paths = {}
-            for i, tok in enumerate(job.drone_tokens):
+            for i, tok in enumerate(tokens):
                 pts = np.array([w["drone_positions"][i] for w in waypoints], dtype=float)
                 drone_paths[tok] = cv.points_path_to_msg(pts, s.frame_id, t0_ns, s.waypoint_period)
         else:
             object_path = Path(header=cv.header(s.frame_id, t0_ns))
-            drone_paths = {tok: Path(header=cv.header(s.frame_id, t0_ns)) for tok in job.drone_tokens}
+            drone_paths = {tok: Path(header=cv.header(s.frame_id, t0_ns)) for tok in tokens}
         values: Dict[str, Any] = {
             "request_id": job.request_id, "state": "done",
             "success": bool(result.success), "reason": result.reason,
             "planning_time_s": stats.get("planning_time_s", round(wall, 6)),
             "tree_nodes": stats.get("tree_nodes", len((result.tree or {}).get("nodes", []))),
             "sampled_nodes": stats.get("sampled_nodes", ""), "path_nodes": len(waypoints),
-            "min_goal_distance": stats.get("min_goal_distance", ""), "scenario": sc.name, "variant": s.variant,
-            "planner": s.planner, "seed": s.seed,
-            "goal_radius": job.goal_radius if job.goal_radius is not None else sc.goal_radius,
-            "request": job.request_text,
+            "min_goal_distance": stats.get("min_goal_distance", ""), "scenario": sc.name, "variant": req.variant,
+            "planner": req.planner, "seed": req.seed, "goal_radius": req.effective_goal_radius,
+            "request": req.text,
         }
         level = OK if result.success else WARN
         try:
@@ -512,16 +480,16 @@ class PlannerNode(Node):
             self._plan_markers_pub.publish(markers[0])
             self._tree_markers_pub.publish(markers[1])
         self._publish_status(level, message, values)
-        return Outcome(job.request_id, bool(result.success), result.reason, object_path, drone_paths, level,
-                       values)
+        outcome.data.update(object_path=object_path, drone_paths=drone_paths, level=level, values=values)
 
-    def _record(self, job: Job, result, values: Dict[str, Any]) -> None:
+    def _record(self, job: "jobs.Job", result, values: Dict[str, Any]) -> None:
         """Write the run's MCAP log; an error is reported in ``values`` and logged, never raised."""
-        s = job.settings
+        s = job.request.context["settings"]
         try:
             from .. import recorder  # noqa: WPS433 - optional at import time
             os.makedirs(s.record_dir, exist_ok=True)
-            path = os.path.join(s.record_dir, recorder.run_file_name(job.scenario.name, s.variant, job.request_id))
+            path = os.path.join(s.record_dir, recorder.run_file_name(job.request.scenario.name, job.request.variant,
+                                                                     job.request_id))
             recorder.record_run(path, result.document, result.tree)
             values["record_file"] = path
         except Exception as exc:  # noqa: BLE001
@@ -531,15 +499,8 @@ class PlannerNode(Node):
     # ------------------------------------------------------------------ shutdown
 
     def stop(self, timeout: float = 1.0) -> None:
-        """Abort the running plan, release waiting requests, join the worker (at most ``timeout`` s)."""
-        self._stop.set()
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            with self._lock:
-                if self._waiting == 0:
-                    break
-            time.sleep(0.01)
-        self._worker.join(max(0.0, end - time.monotonic()))
+        """Refuse new requests, abort the running plan, answer the waiting ones, join the worker."""
+        self.jobs.stop(timeout)
 
 
 def main(args=None) -> int:
