@@ -290,7 +290,7 @@ def test_failure_mid_write_leaves_neither_file_nor_part(tmp_path, monkeypatch):
         def wrapped(msg):
             calls["n"] += 1
             if calls["n"] == 10:
-                calls["part_seen"] = (tmp_path / "run.mcap.part").exists()
+                calls["part_seen"] = [p.name for p in tmp_path.glob("run.mcap.*.part")] != []
                 raise OSError(28, "No space left on device")
             return encode(msg)
         return wrapped
@@ -298,7 +298,7 @@ def test_failure_mid_write_leaves_neither_file_nor_part(tmp_path, monkeypatch):
     monkeypatch.setattr(recorder, "cdr_encoder", failing)
     with pytest.raises(recorder.RecorderError, match="No space left on device"):
         recorder.record_run(str(target), doc, tree)
-    assert calls["part_seen"], "the data should go to <path>.part while writing"
+    assert calls["part_seen"], "the data should go to <path>.<pid>-<random>.part while writing"
     assert sorted(os.listdir(tmp_path)) == []
 
     # an existing log is left as it was

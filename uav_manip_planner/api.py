@@ -116,13 +116,38 @@ def path_metrics(waypoints: List[dict], scenario: Scenario) -> dict:
     return {"effort": effort, "drone_path_length": length, "max_drone_jump": jump}
 
 
+#: The files of one run in an output folder, in the order they are written.
+OUTPUT_FILES = ("plan.json", "tree.json", "summary.txt", "plan.png", "run.mcap")
+#: Present in an output folder while a run writes it, and after a run that could not write every file.
+INCOMPLETE_MARKER = "INCOMPLETE"
+
+
 def write_outputs(result: PlanResult, out_dir: str, record: bool = True, png: bool = True) -> List[str]:
     """Write plan.json, tree.json, summary.txt, plan.png and run.mcap into out_dir; return the paths.
 
-    plan.json is written first; a failure of the picture or the log is
-    reported (raised after the others are written) but never loses the plan.
+    The folder holds one run's complete set or says it is incomplete: the
+    file ``INCOMPLETE`` is written first, then the previous run's files are
+    removed, then each file is written atomically (``files.atomic_write``),
+    and ``INCOMPLETE`` is removed last. A process killed at any moment
+    leaves either a complete set, or ``INCOMPLETE`` beside files of this run
+    only. Stale ``.part`` files of killed writers are removed. plan.json is
+    written first; a failure of the picture or the log is reported (raised
+    after the others are written, ``INCOMPLETE`` then lists it) but never
+    loses the plan. An unusable folder raises ValueError before anything is
+    written (``files.check_writable_dir``).
     """
-    os.makedirs(out_dir, exist_ok=True)
+    from . import files
+    out_dir = files.check_writable_dir(out_dir, "output folder")
+    files.remove_stale_parts(out_dir)
+    marker = os.path.join(out_dir, INCOMPLETE_MARKER)
+    files.atomic_write(marker, b"a run is writing this folder; if this file stays, the set of files is "
+                               b"incomplete (the run was killed or failed)\n")
+    for name in OUTPUT_FILES:
+        try:
+            os.remove(os.path.join(out_dir, name))
+        except FileNotFoundError:
+            pass
+    files.fsync_dir(out_dir)
     written, errors = [], []
     for name, obj in (("plan.json", result.document), ("tree.json", result.tree)):
         path = os.path.join(out_dir, name)
@@ -148,7 +173,10 @@ def write_outputs(result: PlanResult, out_dir: str, record: bool = True, png: bo
         except Exception as e:  # noqa: BLE001
             errors.append(f"run.mcap: {e}")
     if errors:
+        files.atomic_write(marker, ("incomplete: " + "; ".join(errors) + "\n").encode())
         raise OutputError(written, errors)
+    os.remove(marker)
+    files.fsync_dir(out_dir)
     return written
 
 

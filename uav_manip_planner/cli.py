@@ -1,10 +1,12 @@
 """``uav-manip-plan``: plan a scenario variant from the command line and write its results.
 
-Exit codes: 0 a plan was found, 1 no plan, 2 bad input.
+Exit codes: 0 a plan was found, 1 no plan, 2 bad input (one line on stderr naming the option or
+file, the value and why, before any planning work).
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from typing import List, Optional
@@ -13,76 +15,151 @@ from . import api
 from .planner import PLANNERS
 from .scenario import ScenarioError
 
+PROG = "uav-manip-plan"
+MAX_SEED = 2 ** 32 - 1
+MAX_GOAL_RADIUS = 1000.0   # as the planner node's goal_radius parameter and request tolerance
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit code 2 (argparse would print the usage too)
+        sys.stderr.write(f"{PROG}: error: {message} (see --help)\n")
+        sys.exit(2)
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be an integer in 0..{MAX_SEED}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{value}: must be an integer in 0..{MAX_SEED} (a random seed)")
+    return value
+
+
+def _number(lo: float, hi: float, what: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: must be a number") from None
+        if not (math.isfinite(value) and lo < value <= hi):
+            raise argparse.ArgumentTypeError(f"{text}: must be {what} in ({lo:g}, {hi:g}]")
+        return value
+    return parse
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a TCP port, an integer in 0..65535") from None
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"{value}: must be a TCP port in 0..65535 (0: any free port)")
+    return value
+
+
+def _qp_backend(text: str) -> str:
+    from .qp import BACKENDS
+    if text in BACKENDS[:2] or (text.startswith("qpsolvers:") and len(text) > len("qpsolvers:")):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r}: must be daqp, proxsuite or qpsolvers:<solver>")
+
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="uav-manip-plan", description=__doc__.splitlines()[0])
+    p = _Parser(prog=PROG, description=__doc__.splitlines()[0])
     p.add_argument("scenario", nargs="?", help="scenario name (see --list) or path to a scenario YAML")
     p.add_argument("--list", action="store_true", help="print every 'SCENARIO VARIANT' pair and exit")
     p.add_argument("--variant", default="1", help="variant id (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help=f"random seed in 0..{MAX_SEED} (default 0)")
     p.add_argument("--planner", default="default", choices=sorted(PLANNERS),
-                   help="planner option set: default (with the report's chapter 6) or report (as written)")
-    p.add_argument("--time-limit", type=float, default=300.0, help="wall-clock limit in s (default 300)")
-    p.add_argument("--goal-radius", type=float, default=None, help="goal radius (default: the scenario's)")
-    p.add_argument("--qp-backend", default=None, help="proxsuite (default) or qpsolvers:<solver>")
+                   help="planner option set: default (with the report's chapter 6), report (as written) or "
+                        "quasidynamic")
+    p.add_argument("--time-limit", type=_number(0.0, 1e6, "seconds"), default=300.0,
+                   help="wall-clock limit in s (default 300)")
+    p.add_argument("--goal-radius", type=_number(0.0, MAX_GOAL_RADIUS, "a goal radius"), default=None,
+                   help="goal radius (default: the scenario's)")
+    p.add_argument("--qp-backend", type=_qp_backend, default=None,
+                   help="daqp (the default), proxsuite or qpsolvers:<solver>")
     p.add_argument("--out", default=None, help="output folder (default results/SCENARIO-VARIANT-PLANNER-SEED)")
     p.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
-    p.add_argument("--live", nargs="?", type=int, const=8765, default=None, metavar="PORT",
+    p.add_argument("--live", nargs="?", type=_port, const=8765, default=None, metavar="PORT",
                    help="serve the run over the Foxglove WebSocket protocol on 127.0.0.1 (default port 8765)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
+def _fail(message: str) -> int:
+    sys.stderr.write(f"{PROG}: error: {' '.join(str(message).split())}\n")
+    return 2
+
+
+def _list() -> int:
+    try:
+        for name, variant in api.list_variants():
+            print(f"{name} {variant}")
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. `--list | head`: the reader has gone, which is fine
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except ScenarioError as e:
+        return _fail(e)
+    return 0
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     if args.list:
-        for name, variant in api.list_variants():
-            print(f"{name} {variant}")
-        return 0
+        return _list()
     if not args.scenario:
-        print("uav-manip-plan: error: a scenario is required (or --list)", file=sys.stderr)
-        return 2
-    if args.time_limit is not None and not args.time_limit > 0:
-        print(f"uav-manip-plan: error: --time-limit: {args.time_limit}: must be > 0", file=sys.stderr)
-        return 2
+        return _fail("a scenario is required (or --list)")
     live = None
     try:
         sc = api.load_scenario(args.scenario, args.variant)
+        out = args.out or os.path.join("results", f"{sc.name}-{sc.variant}-{args.planner}-{args.seed}")
+        from . import files
+        files.check_writable_dir(out, "--out")
+        files.remove_stale_parts(out)
         if args.live is not None:
             from . import live as live_mod
             live = live_mod.LiveView(port=args.live)
             live.publish_scenario(sc)
             print(f"live view: ws://127.0.0.1:{live.port}", file=sys.stderr)
+    except (ScenarioError, ValueError) as e:  # LivePortError is a ValueError
+        return _fail(e)
 
-        def progress(nodes, sampled, best):
-            if not args.quiet:
-                print(f"\r  nodes {nodes:4d}  sampled {sampled:5d}  closest {best:.3f}", end="", file=sys.stderr,
-                      flush=True)
+    shown = [False]
 
-        rrt_hook = None
-        if live is not None:
-            rrt_hook = live.progress_hook()
+    def progress(nodes, sampled, best):
+        if not args.quiet:
+            shown[0] = True
+            print(f"\r  nodes {nodes:4d}  sampled {sampled:5d}  closest {best:.3f}", end="", file=sys.stderr,
+                  flush=True)
 
-        def both(nodes, sampled, best):
-            progress(nodes, sampled, best)
-            if rrt_hook is not None:
-                rrt_hook(nodes, sampled, best)
+    rrt_hook = live.progress_hook() if live is not None else None
 
+    def both(nodes, sampled, best):
+        progress(nodes, sampled, best)
+        if rrt_hook is not None:
+            rrt_hook(nodes, sampled, best)
+
+    try:
         result = api.plan(sc, planner=args.planner, seed=args.seed, time_limit=args.time_limit,
                           goal_radius=args.goal_radius, progress=both, qp_backend=args.qp_backend)
     except (ScenarioError, ValueError) as e:
         if live is not None:
             live.close()
-        print(f"\nuav-manip-plan: error: {e}", file=sys.stderr)
-        return 2
-    if not args.quiet:
+        if shown[0]:
+            print(file=sys.stderr)
+        return _fail(e)
+    if shown[0]:
         print(file=sys.stderr)
-    out = args.out or os.path.join("results", f"{sc.name}-{sc.variant}-{args.planner}-{args.seed}")
     status = 0 if result.success else 1
     try:
         api.write_outputs(result, out, record=not args.no_mcap)
     except api.OutputError as e:
-        print(f"uav-manip-plan: warning: {e}", file=sys.stderr)
+        print(f"{PROG}: warning: {e}", file=sys.stderr)
+    except (OSError, ValueError) as e:  # the folder became unusable while planning
+        print(f"{PROG}: error: cannot write the results to {out}: {e}", file=sys.stderr)
+        status = 2
     if live is not None:
         live.publish_plan(result.document, result.tree)
     s = result.document["stats"]

@@ -35,11 +35,33 @@ def _now_ns() -> int:
     return time.time_ns()
 
 
+class LivePortError(ValueError):
+    """The live view cannot listen on the port asked for (out of range, or in use)."""
+
+
+def check_port(port: Any, host: str = "127.0.0.1") -> int:
+    """The TCP port as an int; LivePortError unless it is in 0..65535 (0: any free port) and free on host."""
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise LivePortError(f"port {port!r}: must be an integer in 0..65535 (0: any free port)")
+    if port == 0:
+        return 0
+    probe = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server binds
+        probe.bind((host, port))
+    except OSError as e:
+        raise LivePortError(f"port {port}: cannot listen on {host}:{port}: {e.strerror}") from None
+    finally:
+        probe.close()
+    return port
+
+
 class LiveView:
     """A Foxglove WebSocket server showing one planning session.
 
-    ``port`` 0 picks a free port (see ``self.port``). Use as a context
-    manager or call ``close()``; the server then stops and frees the port.
+    ``port`` 0 picks a free port (see ``self.port``); a port out of range
+    or in use raises :class:`LivePortError`. Use as a context manager or
+    call ``close()``; the server then stops and frees the port.
     """
 
     def __init__(self, port: int = 8765, host: str = "127.0.0.1", *, frame_id: str = recorder.DEFAULT_FRAME_ID,
@@ -71,8 +93,12 @@ class LiveView:
         self._context = foxglove.Context()
         for t in recorder.topics_of(None):
             self._ensure_channel(t)
-        self._server = foxglove.start_server(name=name, host=host, port=int(port), context=self._context,
-                                             server_listener=_Listener(self))
+        check_port(port, host)
+        try:
+            self._server = foxglove.start_server(name=name, host=host, port=int(port), context=self._context,
+                                                 server_listener=_Listener(self))
+        except (RuntimeError, OverflowError) as e:  # taken between the check and the bind
+            raise LivePortError(f"port {port}: cannot listen on {host}:{port}: {e}") from None
         self._thread = threading.Thread(target=self._run, name="uav_manip_planner-live", daemon=True)
         self._thread.start()
 

@@ -18,12 +18,11 @@ plan without any such waypoint is written as version 1.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from typing import Any, Dict, List, Optional
 
 import numpy as np
 
+from .files import atomic_write  # noqa: F401 - part of this module's API
 from .mechanics import Mechanics, Modes, PoseState
 from .se2 import rotation
 from .planner import TreeResult
@@ -149,34 +148,6 @@ def summary_text(doc: dict) -> str:
             modes = " ".join(c["mode"] for c in w["contacts"])
             lines.append(f"  {k:3d} {np.round(w['object_pose'], 4).tolist()} | {modes}")
     return "\n".join(lines) + "\n"
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _umask()
-
-
-def atomic_write(path: str, data: bytes) -> None:
-    """Write a file so that it appears complete or not at all, with the permissions of a plain
-    ``open`` (0666 less the umask; the temporary file alone would be 0600)."""
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part", dir=d)
-    try:
-        os.fchmod(fd, 0o666 & ~_UMASK)
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def write_json(path: str, obj: Any) -> None:

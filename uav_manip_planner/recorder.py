@@ -46,7 +46,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import __version__
-from . import frames, se2
+from . import files, frames, se2
 
 # --------------------------------------------------------------------------------------------
 # Constants
@@ -807,19 +807,6 @@ def write_messages(stream: Any, messages: Sequence[OutMessage], topics: Sequence
     writer.finish()
 
 
-def _fsync_dir(directory: str) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def record_run(path: "os.PathLike[str] | str", document: Dict[str, Any], tree: Optional[Dict[str, Any]] = None,
                step_s: float = 0.5, frame_id: str = DEFAULT_FRAME_ID,
                start_ns: int = DEFAULT_START_NS) -> str:
@@ -827,13 +814,14 @@ def record_run(path: "os.PathLike[str] | str", document: Dict[str, Any], tree: O
 
     ``document`` is the plan JSON (DESIGN.md), ``tree`` the tree JSON
     (docs/api.md) or None. Waypoint k is logged at ``start_ns + k*step_s``.
-    Atomic: written to ``<path>.part``, fsynced, renamed; on any failure the
-    temporary file is removed and RecorderError is raised with the reason (an
+    Atomic: written to ``<path>.<pid>-<random>.part`` (:func:`files.part_path`;
+    a writer killed mid-write leaves it for :func:`files.remove_stale_parts`),
+    fsynced, renamed; on any other failure the temporary file is removed and RecorderError is raised with the reason (an
     existing file at ``path`` is then left as it was).
     """
     final = os.path.abspath(os.fspath(path))
     directory = os.path.dirname(final)
-    tmp = final + ".part"
+    tmp = files.part_path(final)
     try:
         messages = plan_messages(document, tree, step_s=step_s, frame_id=frame_id, start_ns=start_ns)
         topics = topics_of(document)
@@ -850,7 +838,7 @@ def record_run(path: "os.PathLike[str] | str", document: Dict[str, Any], tree: O
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(tmp, final)
-        _fsync_dir(directory)
+        files.fsync_dir(directory)
         return final
     except BaseException as e:
         try:

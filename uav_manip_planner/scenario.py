@@ -194,14 +194,124 @@ def load_scenario(name_or_path: str, variant: str = "1") -> Scenario:
 
 # --------------------------------------------------------------------------- parsing
 
-def _read_yaml(path: str) -> dict:
+#: Limits of a scenario file, checked before (file size, encoding) and while (nesting, aliases,
+#: integers) it is parsed, so that no file takes long to refuse (docs/reliability.md).
+MAX_FILE_BYTES = 64 * 1024  # PyYAML's pure-Python parser: about 0.5 s for 64 kB here
+MAX_DEPTH = 40
+MAX_ALIASES = 100
+MAX_EXPANDED_NODES = 50_000
+MAX_INT_MAGNITUDE = 2 ** 63
+
+
+def _show(value: Any, limit: int = 80) -> str:
+    """repr of a value for an error message, at most about ``limit`` characters."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit - 20]}...({len(text)} characters)"
+
+
+def _where(path: str, mark) -> str:
+    return f"{path}: line {mark.line + 1}, column {mark.column + 1}" if mark is not None else path
+
+
+class _LimitedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with the limits above: nesting depth and alias count while composing,
+    the size of the document with its aliases expanded, and the magnitude of integers."""
+
+    def __init__(self, text: str, path: str):
+        super().__init__(text)
+        self._path = path
+        self._depth = 0
+        self._aliases = 0
+
+    @property
+    def aliases(self) -> int:
+        return self._aliases
+
+    def compose_node(self, parent, index):  # noqa: D102 - PyYAML's composer with limits
+        if self.check_event(yaml.AliasEvent):
+            self._aliases += 1
+            if self._aliases > MAX_ALIASES:
+                raise ScenarioError(f"{_where(self._path, self.peek_event().start_mark)}: more than "
+                                    f"{MAX_ALIASES} aliases ('*name'); scenario files need few or none")
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise ScenarioError(f"{_where(self._path, self.peek_event().start_mark)}: nested deeper than "
+                                    f"{MAX_DEPTH} levels")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_yaml_int(self, node):  # noqa: D102
+        digits = node.value.replace("_", "").lstrip("+-")
+        if len(digits) > 40 or abs(super().construct_yaml_int(node)) >= MAX_INT_MAGNITUDE:
+            raise ScenarioError(f"{_where(self._path, node.start_mark)}: integer {_show(node.value, 40)}: "
+                                f"too large (at most 2^63 in magnitude)")
+        return super().construct_yaml_int(node)
+
+
+_LimitedLoader.add_constructor("tag:yaml.org,2002:int", _LimitedLoader.construct_yaml_int)
+
+
+def _expanded_size(root) -> int:
+    """Nodes of a composed document with every alias expanded (shared nodes counted each time)."""
+    memo: Dict[int, int] = {}
+
+    def size(node) -> int:
+        key = id(node)
+        if key not in memo:
+            memo[key] = 1  # a recursive alias counts once
+            if isinstance(node, yaml.SequenceNode):
+                memo[key] = 1 + sum(size(c) for c in node.value)
+            elif isinstance(node, yaml.MappingNode):
+                memo[key] = 1 + sum(size(k) + size(v) for k, v in node.value)
+        return memo[key]
+
+    return size(root)
+
+
+def _read_text(path: str) -> str:
+    """The file's text: at most MAX_FILE_BYTES, UTF-8 (a UTF-8 byte order mark is allowed)."""
     try:
-        with open(path, encoding="utf-8") as f:
-            data = yaml.safe_load(f)
-    except yaml.YAMLError as e:
-        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{path}: larger than {MAX_FILE_BYTES} bytes (the scenario file limit); "
+                            f"scenario files are a few kilobytes")
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")) or (len(raw) > 1 and b"\x00" in raw[:4]):
+        raise ScenarioError(f"{path}: UTF-16 or UTF-32 text; scenario files must be UTF-8")
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = raw[:e.start].count(b"\n") + 1
+        column = e.start - (raw.rfind(b"\n", 0, e.start) + 1) + 1
+        raise ScenarioError(f"{path}: line {line}, column {column}: byte 0x{raw[e.start]:02x} is not UTF-8; "
+                            f"scenario files must be UTF-8 text") from None
+
+
+def _read_yaml(path: str) -> dict:
+    """Parse a scenario file within the limits above; ScenarioError (one line: file, place, why)."""
+    text = _read_text(path)
+    loader = _LimitedLoader(text, path)
+    try:
+        root = loader.get_single_node()
+        if root is not None and _expanded_size(root) > MAX_EXPANDED_NODES:
+            raise ScenarioError(f"{path}: more than {MAX_EXPANDED_NODES} values with its aliases expanded "
+                                f"({loader.aliases} aliases); scenario files hold a few hundred")
+        data = loader.construct_document(root) if root is not None else None
+    except yaml.MarkedYAMLError as e:
+        what = " ".join(x for x in (e.problem, e.context and f"({e.context})") if x)
+        raise ScenarioError(f"{_where(path, e.problem_mark)}: not valid YAML: {what}") from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
+    finally:
+        loader.dispose()
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: top level: {type(data).__name__}: must be a mapping")
     return data
@@ -219,7 +329,7 @@ def _get(d: dict, key: str, kind, path: str, where: str = "", default: Any = ...
         value = float(value)
     if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
         names = "/".join(k.__name__ for k in kinds)
-        raise ScenarioError(f"{path}: {fieldname}: {value!r}: must be {names}")
+        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: must be {names}")
     return value
 
 
@@ -237,23 +347,42 @@ def _vector(value, n: int, path: str, fieldname: str) -> np.ndarray:
     ok = isinstance(value, (list, tuple)) and len(value) == n and all(
         isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value)
     if not ok:
-        raise ScenarioError(f"{path}: {fieldname}: {value!r}: must be a list of {n} finite numbers")
+        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: must be a list of {n} finite numbers")
     return np.array(value, dtype=float)
 
 
 def _polygon(value, path: str, fieldname: str) -> np.ndarray:
+    """A convex polygon's vertices (either orientation) -> (k, 2) counter-clockwise.
+
+    Refused: fewer than 3 vertices, a vertex repeated (a zero-length edge has
+    no normal), zero area, a reflex corner, and a polygon that winds more than
+    once (a pentagram: every corner turns the same way, the turns add up to
+    4 pi instead of the 2 pi of a simple convex polygon).
+    """
     if not isinstance(value, list) or len(value) < 3:
-        raise ScenarioError(f"{path}: {fieldname}: {value!r}: must be a list of at least 3 [x, y] vertices")
+        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: must be a list of at least 3 [x, y] vertices")
     pts = np.array([_vector(v, 2, path, f"{fieldname}[{i}]") for i, v in enumerate(value)])
+    scale = max(1.0, float(np.abs(pts).max()))
+    e = np.roll(pts, -1, axis=0) - pts
+    lengths = np.hypot(e[:, 0], e[:, 1])
+    for i in np.flatnonzero(lengths <= 1e-9 * scale):
+        j = (i + 1) % len(pts)
+        raise ScenarioError(f"{path}: {fieldname}[{j}]: {pts[j].tolist()}: repeats vertex {i} "
+                            f"(every vertex must be distinct)")
     area2 = float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
     if abs(area2) < 1e-12:
-        raise ScenarioError(f"{path}: {fieldname}: {value!r}: polygon has zero area")
+        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon has zero area")
     if area2 < 0:
         pts = pts[::-1].copy()
-    e = np.roll(pts, -1, axis=0) - pts
-    cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
-    if np.any(cross < -1e-12):
-        raise ScenarioError(f"{path}: {fieldname}: {value!r}: polygon is not convex")
+        e = np.roll(pts, -1, axis=0) - pts
+    nxt = np.roll(e, -1, axis=0)
+    cross = e[:, 0] * nxt[:, 1] - e[:, 1] * nxt[:, 0]
+    if np.any(cross < -1e-12 * scale * scale):
+        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon is not convex")
+    turning = float(np.sum(np.arctan2(cross, np.sum(e * nxt, axis=1))))
+    if turning > 2 * math.pi + 1e-6:
+        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon crosses itself (its edges wind "
+                            f"{turning / (2 * math.pi):.0f} times around; a convex polygon winds once)")
     return pts
 
 
