@@ -115,11 +115,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         sc = api.load_scenario(args.scenario, args.variant)
         out = args.out or os.path.join("results", f"{sc.name}-{sc.variant}-{args.planner}-{args.seed}")
+        if args.live is not None:
+            from . import live as live_mod
+            live_mod.check_port(args.live)
         from . import files
         files.check_writable_dir(out, "--out")
         files.remove_stale_parts(out)
         if args.live is not None:
-            from . import live as live_mod
             live = live_mod.LiveView(port=args.live)
             live.publish_scenario(sc)
             print(f"live view: ws://127.0.0.1:{live.port}", file=sys.stderr)

@@ -37,7 +37,8 @@ class Infeasible(ValueError):
 
 
 def _fmt(q) -> str:
-    return str(np.round(np.asarray(q, float), 4).tolist())
+    # Python's round, not np.round: that multiplies by 10^4 first and turns 1e308 into inf
+    return str([round(float(v), 4) for v in np.asarray(q, float).reshape(-1)])
 
 
 def air_thrust_problem(scenario: Scenario) -> Optional[str]:

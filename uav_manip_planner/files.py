@@ -108,7 +108,7 @@ def check_writable_dir(path: str, what: str) -> str:
         raise ValueError(f"{what} {path!r}: empty")
     full = os.path.abspath(path)
     if os.path.exists(full) and not os.path.isdir(full):
-        raise ValueError(f"{what} {path!r}: exists and is not a folder")
+        raise ValueError(f"{what} {path!r}: exists and is not a directory")
     try:
         os.makedirs(full, exist_ok=True)
     except OSError as e:

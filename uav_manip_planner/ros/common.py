@@ -93,22 +93,47 @@ def variant_str(value: Any) -> str:
 
 def check_frame_id(frame_id: str) -> None:
     """ValueError unless ``frame_id`` is a usable frame name (not empty, no spaces, no leading '/')."""
+    if isinstance(frame_id, str) and len(frame_id) > MAX_FRAME_ID_CHARS:
+        raise ValueError(f"frame_id {clip(frame_id, 40)!r}: longer than {MAX_FRAME_ID_CHARS} characters")
     if not isinstance(frame_id, str) or not _FRAME_RE.match(frame_id):
         raise ValueError(f"frame_id {frame_id!r} is not a valid frame name (letters, digits, '_', '/', "
                          f"not starting with '/' or a digit)")
 
 
 def check_record_dir(path: str) -> None:
-    """ValueError unless ``path`` is '' or a directory that exists or can be created."""
+    """ValueError unless ``path`` is '' or a folder that exists or can be created and takes a file
+    (it is created, and a probe file written and removed: ``os.access`` says yes for /proc as root)."""
     if path == "":
         return
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise ValueError(f"record_dir {path!r} exists and is not a directory")
-    parent = path
-    while parent and not os.path.exists(parent):
-        parent = os.path.dirname(parent.rstrip(os.sep)) or "."
-    if not os.access(parent or ".", os.W_OK):
-        raise ValueError(f"record_dir {path!r}: {parent!r} is not writable")
+    from .. import files  # noqa: WPS433 - the core's file helpers
+    files.check_writable_dir(path, "record_dir")
+
+
+def watch_duplicate_name(node, period_s: float = 1.0, on_duplicate: Optional[Callable[[str], None]] = None):
+    """Warn (log an error, and call ``on_duplicate(message)``) when another node with this node's name
+    and namespace appears on the domain: services and parameter sets would then reach either at random.
+    Checks the graph every ``period_s``; warns again only after the duplicate has gone. Returns the timer."""
+    name, namespace = node.get_name(), node.get_namespace()
+    fqn = node.get_fully_qualified_name()
+    state = {"warned": False}
+
+    def check() -> None:
+        try:
+            count = sum(1 for n, ns in node.get_node_names_and_namespaces() if n == name and ns == namespace)
+        except Exception:  # noqa: BLE001 - the context is shutting down
+            return
+        if count > 1 and not state["warned"]:
+            state["warned"] = True
+            message = (f"another node named {fqn} runs on this domain ({count} in all): service calls and "
+                       f"parameter sets reach one of them at random; start this one with another name "
+                       f"(--ros-args -r __node:=NAME) or on another ROS_DOMAIN_ID")
+            node.get_logger().error(message)
+            if on_duplicate is not None:
+                on_duplicate(message)
+        elif count <= 1:
+            state["warned"] = False
+
+    return node.create_timer(period_s, check)
 
 
 def check_positive(name: str, value: float) -> None:

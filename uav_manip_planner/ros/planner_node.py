@@ -133,6 +133,9 @@ class PlannerNode(Node):
         settings, scenario = self._validate(values, reload=True)
         self._settings = settings
         self._scenario = scenario
+        if settings.record_dir:
+            from .. import files  # noqa: WPS433
+            files.remove_stale_parts(settings.record_dir)  # of a node killed while it wrote
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._post_set_parameters)
 
@@ -150,6 +153,8 @@ class PlannerNode(Node):
         self._plan_srv = self.create_service(GetPlan, "~/plan", self._on_plan, callback_group=self._cb,
                                              qos_profile=common.service_qos())
         self._sync_drones()
+        self._name_watch = common.watch_duplicate_name(
+            self, on_duplicate=lambda message: self._publish_status(ERROR, message, {"state": "duplicate name"}))
 
         self._publish_status(OK, f"ready: scenario {scenario.name} variant {settings.variant}",
                              {"state": "ready", "scenario": scenario.name, "variant": settings.variant,
@@ -486,8 +491,9 @@ class PlannerNode(Node):
         """Write the run's MCAP log; an error is reported in ``values`` and logged, never raised."""
         s = job.request.context["settings"]
         try:
-            from .. import recorder  # noqa: WPS433 - optional at import time
+            from .. import files, recorder  # noqa: WPS433 - optional at import time
             os.makedirs(s.record_dir, exist_ok=True)
+            files.remove_stale_parts(s.record_dir)  # of a node killed while it wrote
             path = os.path.join(s.record_dir, recorder.run_file_name(job.request.scenario.name, job.request.variant,
                                                                      job.request_id))
             recorder.record_run(path, result.document, result.tree)

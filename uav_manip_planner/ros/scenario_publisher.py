@@ -58,6 +58,7 @@ class ScenarioPublisher(Node):
         self._shapes: Dict[str, Any] = {}
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
+        self._name_watch = common.watch_duplicate_name(self)
         self.publish_all()
 
     @staticmethod
