@@ -29,19 +29,21 @@ uav_manip_planner:
     # Time limit of the planning of one request, s, > 0.
     time_limit: 60.0
     # Goal radius, m (distance (3.9)), used when a request's `tolerance` is 0;
-    # >= 0, where 0 means the scenario variant's goal radius.
+    # 0..1000 (the bound of a request's tolerance too), where 0 means the
+    # scenario variant's goal radius.
     goal_radius: 0.0
     # Frame of every published pose and marker. Requests must use this frame
     # or an empty frame_id.
     frame_id: world
-    # Folder for one MCAP log per planned request (created if missing);
-    # "" = no MCAP log.
+    # Folder for one MCAP log per planned request (created if missing, and
+    # proven writable with a probe file when set); "" = no MCAP log.
     record_dir: ""
     # Seconds between the stamps of consecutive waypoints of a path, > 0.
     waypoint_period: 0.1
-    # Plan requests that may wait behind the running one, 0..13; more are
-    # refused (empty plan, reason on ~/status). A request identical to a
-    # waiting or running one never counts: it shares that plan.
+    # Plan requests that may wait behind the running one, 0..64; more are
+    # refused at once (empty plan; ~/status says why and, in retry_after_s,
+    # within how many seconds the running plan ends). A request identical to
+    # a waiting or running one never counts: it shares that plan.
     max_queued_requests: 4
 
 scenario_publisher:

@@ -90,6 +90,7 @@ def _busy_port():
     (["--time-limit", "nan"], ["--time-limit", "nan"]),
     (["--goal-radius", "3e38"], ["--goal-radius", "3e38", "1000"]),
     (["--qp-backend", "gurobi"], ["--qp-backend", "gurobi", "daqp"]),
+    (["--qp-backend", "qpsolvers:nope"], ["--qp-backend", "not installed"]),
     (["--variant", "7"], ["'7'", "no such variant"]),
     (["--planner", "fancy"], ["--planner", "fancy"]),
 ])

@@ -256,6 +256,13 @@ def test_hostile_scenario_parameter_refused_while_services_answer(ros_env, clien
             assert len(fp.result().plan.poses) > 0
             worst_refusal, worst_plan = max(worst_refusal, times["set"]), max(worst_plan, times["plan"])
             assert times["set"] < REFUSE_S and times["plan"] < REFUSE_S, (case, times)
+        # record_dir where no file can be written (os.access says yes there as root): refused
+        for bad in ("/proc/x", "/sys/kernel", str(WALLED)):
+            msg = Parameter("record_dir", value=bad).to_parameter_msg()
+            f = setp.call_async(SetParameters.Request(parameters=[msg]))
+            assert spin_all(client, [f], 10.0) == 1
+            (res,) = f.result().results
+            assert not res.successful and "record_dir" in res.reason and bad in res.reason, res.reason
         # a large valid scenario (just under the file limit) loads while plan requests are answered
         big = tmp_path / "large_valid.yaml"
         base = WALLED.read_text()

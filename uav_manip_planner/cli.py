@@ -11,9 +11,11 @@ import os
 import sys
 from typing import List, Optional
 
-from . import api
-from .planner import PLANNERS
+from . import scenario as scenario_mod
 from .scenario import ScenarioError
+
+# The planner core (api: scipy, pymunk, the QP solvers) is imported after the arguments and the
+# scenario file are checked: a bad input is refused in about half the time.
 
 PROG = "uav-manip-plan"
 MAX_SEED = 2 ** 32 - 1
@@ -58,27 +60,20 @@ def _port(text: str) -> int:
     return value
 
 
-def _qp_backend(text: str) -> str:
-    from .qp import BACKENDS
-    if text in BACKENDS[:2] or (text.startswith("qpsolvers:") and len(text) > len("qpsolvers:")):
-        return text
-    raise argparse.ArgumentTypeError(f"{text!r}: must be daqp, proxsuite or qpsolvers:<solver>")
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description=__doc__.splitlines()[0])
     p.add_argument("scenario", nargs="?", help="scenario name (see --list) or path to a scenario YAML")
     p.add_argument("--list", action="store_true", help="print every 'SCENARIO VARIANT' pair and exit")
     p.add_argument("--variant", default="1", help="variant id (default 1)")
     p.add_argument("--seed", type=_seed, default=0, help=f"random seed in 0..{MAX_SEED} (default 0)")
-    p.add_argument("--planner", default="default", choices=sorted(PLANNERS),
+    p.add_argument("--planner", default="default",
                    help="planner option set: default (with the report's chapter 6), report (as written) or "
                         "quasidynamic")
     p.add_argument("--time-limit", type=_number(0.0, 1e6, "seconds"), default=300.0,
                    help="wall-clock limit in s (default 300)")
     p.add_argument("--goal-radius", type=_number(0.0, MAX_GOAL_RADIUS, "a goal radius"), default=None,
                    help="goal radius (default: the scenario's)")
-    p.add_argument("--qp-backend", type=_qp_backend, default=None,
+    p.add_argument("--qp-backend", default=None,
                    help="daqp (the default), proxsuite or qpsolvers:<solver>")
     p.add_argument("--out", default=None, help="output folder (default results/SCENARIO-VARIANT-PLANNER-SEED)")
     p.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
@@ -95,7 +90,7 @@ def _fail(message: str) -> int:
 
 def _list() -> int:
     try:
-        for name, variant in api.list_variants():
+        for name, variant in scenario_mod.list_variants():
             print(f"{name} {variant}")
         sys.stdout.flush()
     except BrokenPipeError:  # e.g. `--list | head`: the reader has gone, which is fine
@@ -113,11 +108,19 @@ def main(argv: Optional[List[str]] = None) -> int:
         return _fail("a scenario is required (or --list)")
     live = None
     try:
-        sc = api.load_scenario(args.scenario, args.variant)
+        sc = scenario_mod.load_scenario(args.scenario, args.variant)
         out = args.out or os.path.join("results", f"{sc.name}-{sc.variant}-{args.planner}-{args.seed}")
         if args.live is not None:
             from . import live as live_mod
             live_mod.check_port(args.live)
+        from . import api
+        from .qp import QPSolver
+        for option, check in (("--planner", lambda: api.planner_options(args.planner)),
+                              ("--qp-backend", lambda: args.qp_backend and QPSolver(args.qp_backend))):
+            try:
+                check()
+            except ValueError as e:
+                raise ValueError(f"{option}: {e}") from None
         from . import files
         files.check_writable_dir(out, "--out")
         files.remove_stale_parts(out)
