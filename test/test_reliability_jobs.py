@@ -166,3 +166,23 @@ def test_stop_answers_every_waiting_ticket(search):
 def test_goal_radius_bounded(radius, word):
     with pytest.raises(ValueError, match=word):
         jobs.make_request(SCENARIO, "4", "default", 0, 5.0, SCENARIO.start, SCENARIO.goal, radius)
+
+
+def test_a_request_the_core_refuses_is_a_rejected_outcome(monkeypatch):
+    """api.plan refusing before its search (ValueError) is an answer, not an internal error."""
+    calls = []
+
+    def refuse(scenario, variant, **kw):
+        calls.append(kw)
+        raise ValueError("goal: [4.5, 2.5, 0.0]: held by no mode")
+
+    monkeypatch.setattr(api, "plan", refuse)
+    runner = jobs.JobRunner()
+    try:
+        t = runner.submit(request())
+        assert t.wait(5.0)
+        assert t.outcome.state == jobs.REJECTED and "held by no mode" in t.outcome.reason
+        again = runner.submit(request())
+        assert again.from_cache and len(calls) == 1
+    finally:
+        runner.stop()

@@ -22,7 +22,7 @@ from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
 from nav_msgs.srv import GetPlan  # noqa: E402
 
 from reliability_cases import bad_scenario_files  # noqa: E402
-from test_ros_nodes import (LONG_GOAL, LONG_START, NEAR_GOAL, PARAMS, SCENARIO, VARIANT, WALLED,  # noqa: E402
+from test_ros_nodes import (LONG_GOAL, LONG_START, PARAMS, QUICK_GOAL, SCENARIO, VARIANT, WALLED,  # noqa: E402
                             Client, NodeProcess, _bad_requests, _status_values, ros_env, ros_install)
 from uav_manip_planner import api  # noqa: E402
 from uav_manip_planner.ros import common, conversions as cv  # noqa: E402
@@ -228,7 +228,7 @@ def test_hostile_scenario_parameter_refused_while_services_answer(ros_env, clien
     try:
         cli = deep_client(client, f"{name}/plan")
         assert cli.wait_for_service(timeout_sec=20.0)
-        near = request(LONG_START, NEAR_GOAL)
+        near = request(LONG_START, QUICK_GOAL)
         first = cli.call_async(near)
         assert spin_all(client, [first], 60.0) == 1 and len(first.result().plan.poses) > 0
         from rcl_interfaces.srv import SetParameters

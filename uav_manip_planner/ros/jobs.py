@@ -41,6 +41,7 @@ MAX_GOAL_RADIUS = 1000.0
 MAX_WAITING = 1000
 
 QUEUED, RUNNING, DONE = "queued", "running", "done"
+REJECTED = "rejected"   # an outcome: the core refused the request before searching
 
 
 class Refused(Exception):
@@ -106,7 +107,7 @@ def make_request(scenario, variant: str, planner: str, seed: int, time_limit: fl
     start_q = np.asarray(start, dtype=float).reshape(-1)
     goal_q = np.asarray(goal, dtype=float).reshape(-1)
     radius = goal_radius if goal_radius is not None else float(scenario.goal_radius)
-    api.check_request(scenario, start_q, goal_q, radius)
+    api.check_request(scenario, start_q, goal_q, radius, options=api.planner_options(planner))
     return PlanRequest(scenario, str(variant), planner, int(seed), float(time_limit), start_q, goal_q,
                        goal_radius, tuple(extra_key), context, text)
 
@@ -124,7 +125,8 @@ class Progress:
 @dataclass
 class Outcome:
     """How a job ended: ``state`` is ``done`` (searched: ``success`` says whether a plan was found),
-    ``cancelled`` or ``error`` (an internal failure; ``reason`` has it). ``result`` is the
+    ``rejected`` (the core refused the request before searching; ``reason`` says why), ``cancelled``
+    or ``error`` (an internal failure; ``reason`` has it). ``result`` is the
     ``api.PlanResult`` (None unless done); ``data`` what the ``on_finish`` hook attached (e.g.
     messages); ``request_id`` the request that was planned."""
 
@@ -138,7 +140,7 @@ class Outcome:
 
     @property
     def cacheable(self) -> bool:
-        return self.state == DONE
+        return self.state in (DONE, REJECTED)
 
 
 class Job:
@@ -424,6 +426,8 @@ class JobRunner:
                 outcome = Outcome(job.request_id, "cancelled", False, why, result, wall)
             else:
                 outcome = Outcome(job.request_id, DONE, bool(result.success), str(result.reason), result, wall)
+        except ValueError as exc:  # refused by the core's own checks before its search
+            outcome = Outcome(job.request_id, REJECTED, False, str(exc), None, time.monotonic() - t0)
         except Exception as exc:  # noqa: BLE001 - reported as the outcome, never lost
             self._log(f"request {job.request_id}: internal error: {type(exc).__name__}: {exc}\n"
                       f"{traceback.format_exc()}")

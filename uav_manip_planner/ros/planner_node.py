@@ -421,10 +421,11 @@ class PlannerNode(Node):
             sys.stderr.write(f"[{self._fqn}] request {job.request_id}: planning cancelled ({outcome.reason}) "
                              f"after {outcome.wall_time_s:.2f} s\n")
             return
-        if outcome.state == "error":
-            values = {"request_id": job.request_id, "state": "error", "success": False, "reason": outcome.reason,
-                      "request": req.text}
-            self._publish_status(ERROR, f"request {job.request_id}: {outcome.reason}", values)
+        if outcome.state in ("error", jobs.REJECTED):
+            values = {"request_id": job.request_id, "state": outcome.state, "success": False,
+                      "reason": common.clip(outcome.reason, 400), "request": req.text}
+            what = "rejected: " if outcome.state == jobs.REJECTED else ""
+            self._publish_status(ERROR, f"request {job.request_id} {what}{common.clip(outcome.reason, 400)}", values)
             return
         result, sc, log = outcome.result, req.scenario, self.get_logger()
         doc = result.document or {}
