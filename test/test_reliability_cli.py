@@ -200,3 +200,22 @@ def test_kill_9_at_random_moments_leaves_complete_or_marked_folders(tmp_path):
     assert _check_folder(out, VARIANTS) == VARIANTS[0]
     print(f"kill -9 of the CLI: {KILLS} kills, {marked} left INCOMPLETE, {complete} a complete set, "
           f"{parts} left .part files (removed by the next run); one run {full:.2f} s")
+
+
+def test_ctrl_c_while_planning_is_one_line_and_exit_130(tmp_path):
+    """SIGINT during a search that cannot succeed (test/data/walled.yaml): no traceback, exit 130,
+    nothing half written."""
+    import signal
+    from reliability_cases import WALLED
+    out = tmp_path / "out"
+    proc = subprocess.Popen([CLI, str(WALLED), "--out", str(out), "--time-limit", "60"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    end = time.monotonic() + 30.0
+    line = ""
+    while "nodes" not in line and time.monotonic() < end:   # the progress line: the search runs
+        line += proc.stderr.read(1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == "uav-manip-plan: interrupted"
+    assert not [p for p in out.iterdir() if p.name != api.INCOMPLETE_MARKER]

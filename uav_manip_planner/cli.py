@@ -1,7 +1,8 @@
 """``uav-manip-plan``: plan a scenario variant from the command line and write its results.
 
 Exit codes: 0 a plan was found, 1 no plan, 2 bad input (one line on stderr naming the option or
-file, the value and why, before any planning work).
+file, the value and why, before any planning work), 3 an internal error (one line;
+``UAV_MANIP_TRACEBACK=1`` prints the traceback too), 130 interrupted (Ctrl-C).
 """
 from __future__ import annotations
 
@@ -101,6 +102,24 @@ def _list() -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
+    """Entry point of ``uav-manip-plan``; no traceback reaches the user (see the module docstring)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"\n{PROG}: interrupted\n")
+        return 130
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as e:  # noqa: BLE001 - a bug: one line, the traceback on request
+        if os.environ.get("UAV_MANIP_TRACEBACK"):
+            raise
+        sys.stderr.write(f"{PROG}: internal error: {type(e).__name__}: {' '.join(str(e).split())[:300]} "
+                         f"(UAV_MANIP_TRACEBACK=1 shows where)\n")
+        return 3
+
+
+def _main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     if args.list:
         return _list()

@@ -312,6 +312,8 @@ def _read_yaml(path: str) -> dict:
         raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
     finally:
         loader.dispose()
+    if data is None:
+        raise ScenarioError(f"{path}: empty: a scenario file is a mapping (name, environment, object, ...)")
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: top level: {type(data).__name__}: must be a mapping")
     return data
