@@ -232,10 +232,11 @@ class Ticket:
         self._event.set()
         callbacks, self._done_callbacks = self._done_callbacks, []
         self._progress_callbacks = []
-        return [partial_call(fn, self) for fn in callbacks]
+        return [_later(fn, self) for fn in callbacks]
 
 
-def partial_call(fn, *args):
+def _later(fn, *args):
+    """``fn(*args)`` to be called later (outside the runner's lock)."""
     return lambda: fn(*args)
 
 
@@ -409,9 +410,9 @@ class JobRunner:
             p = Progress(int(nodes), int(sampled), float(min_goal_distance), time.monotonic() - t0)
             job.progress = p
             with self.lock:
-                callbacks = [partial_call(fn, t, p) for t in job.tickets for fn in t._progress_callbacks]
+                callbacks = [_later(fn, t, p) for t in job.tickets for fn in t._progress_callbacks]
             if self._on_progress is not None:
-                callbacks.append(partial_call(self._on_progress, job, p))
+                callbacks.append(_later(self._on_progress, job, p))
             _call_all(callbacks, self._log)
 
         try:

@@ -123,6 +123,7 @@ class PlannerNode(Node):
         self._drone_services: Dict[str, Any] = {}
         self._drone_publishers: Dict[str, Any] = {}
         self._drone_tokens: List[str] = []
+        self._last_progress: Dict[int, float] = {}   # request id -> time of its last progress status
 
         # parameters: declared, validated together, then guarded by the callbacks
         descr = _descriptors()
@@ -402,12 +403,12 @@ class PlannerNode(Node):
             f"to {r.goal.tolist()} (planner {r.planner}, seed {r.seed}, time limit {r.time_limit} s)")
         self._publish_status(OK, f"request {job.request_id}: planning",
                              {"request_id": job.request_id, "state": "planning"})
-        job.last_status = time.monotonic()
+        self._last_progress[job.request_id] = time.monotonic()
 
     def _job_progress(self, job: "jobs.Job", p: "jobs.Progress") -> None:
         now = time.monotonic()
-        if now - getattr(job, "last_status", 0.0) >= 1.0:
-            job.last_status = now
+        if now - self._last_progress.get(job.request_id, 0.0) >= 1.0:
+            self._last_progress[job.request_id] = now
             self._publish_status(OK, f"request {job.request_id}: planning, {p.tree_nodes} nodes",
                                  {"request_id": job.request_id, "state": "planning", "tree_nodes": p.tree_nodes,
                                   "sampled_nodes": p.sampled_nodes, "min_goal_distance": p.min_goal_distance})
@@ -417,6 +418,7 @@ class PlannerNode(Node):
         publish the status; everything goes into ``outcome.data``."""
         req = job.request
         s, tokens = req.context["settings"], req.context["drone_tokens"]
+        self._last_progress.pop(job.request_id, None)
         if outcome.state == "cancelled":  # shutting down: the context may be gone, report on stderr only
             sys.stderr.write(f"[{self._fqn}] request {job.request_id}: planning cancelled ({outcome.reason}) "
                              f"after {outcome.wall_time_s:.2f} s\n")
