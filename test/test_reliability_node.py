@@ -376,3 +376,15 @@ def test_kill_9_of_a_recording_node_leaves_only_readable_logs(ros_env, client, t
     assert not list(rec.glob("*.part"))
     print(f"kill -9 of a recording node: {KILLS} kills, {len(logs)} logs all readable "
           f"({files_seen} before the last run), {stale_seen} .part files left by kills, all removed")
+
+
+def test_plan_client_refuses_an_unusable_out_before_calling(ros_env, tmp_path):
+    """``plan_client --out`` at a place no file can be written: exit 1 with one line, before any call
+    (no planner node runs: a call would wait for the service)."""
+    for bad in ("/proc/x/paths.json", str(tmp_path)):
+        t0 = time.monotonic()
+        p = subprocess.run([str(ros_env["bin"] / "plan_client"), "--start", "0.5", "2", "0", "--goal", "4.5", "2.5",
+                            "0", "--drones", "--out", bad], env=ros_env["env"], capture_output=True, text=True,
+                           timeout=60)
+        assert p.returncode == 1 and "--out" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+        assert time.monotonic() - t0 < 10.0

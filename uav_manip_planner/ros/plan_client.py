@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
@@ -138,6 +139,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 
 def _run(node: PlanClient, args: argparse.Namespace) -> int:
+    if args.out:  # an unusable place is an error before any call, not after the plan
+        from .. import files  # noqa: WPS433
+        folder = os.path.dirname(os.path.abspath(args.out))
+        if os.path.isdir(args.out):
+            raise ValueError(f"--out {args.out!r}: is a directory; give a file name")
+        files.check_writable_dir(folder, "--out folder")
     scenario = None
     if args.start is None or args.goal is None or args.drones is None:
         name, variant = args.scenario, args.variant
@@ -169,8 +176,8 @@ def _run(node: PlanClient, args: argparse.Namespace) -> int:
         "drone_paths": {d: _paths_json(p, args.frame_id, False) for d, p in drone_paths.items()},
     }
     if args.out:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            json.dump(doc, fh, indent=1)
+        from .. import files  # noqa: WPS433
+        files.atomic_write(args.out, (json.dumps(doc, indent=1) + "\n").encode())
     if args.json:
         print(json.dumps(doc, indent=1))
     else:
