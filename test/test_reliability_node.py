@@ -207,7 +207,7 @@ def test_request_tolerance_and_frame_bounded(ros_env, client, tmp_path):
             f = cli.call_async(r)
             assert spin_all(client, [f], 10.0) == 1 and len(f.result().plan.poses) == 0
             text = common.clip(cv.describe_request(r), 600)
-            assert client.spin_until(lambda: st.about(text), 5.0), [(s.message[:200], _status_values(s).get("request", "")[:100]) for s in st.items]
+            assert client.spin_until(lambda: st.about(text), 5.0), [s.message[:200] for s in st.items]
             s = st.about(text)[-1]
             assert _status_values(s)["state"] == "rejected" and all(w in s.message for w in words), s.message
             assert len(s.message) < 500

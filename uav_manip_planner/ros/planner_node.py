@@ -223,8 +223,13 @@ class PlannerNode(Node):
                 values[p.name] = p.value
         try:
             settings, scenario = self._validate(values, reload=bool(changed & {"scenario", "variant"}))
-        except ValueError as exc:
-            reason = str(exc)
+        except Exception as exc:  # noqa: BLE001 - a bad value; or a bug, which must not stop the executor
+            if isinstance(exc, ValueError):
+                reason = " ".join(str(exc).split())
+            else:
+                self._log_error(f"parameter check failed: {type(exc).__name__}: {exc}\n{traceback.format_exc()}")
+                reason = (f"internal error while checking the parameters: {type(exc).__name__}: "
+                          f"{common.clip(exc, 200)}")
             if len(changed & {"scenario", "variant"}) == 1 and "no such variant" in reason:
                 reason += " (to change both, set 'scenario' and 'variant' in one set_parameters_atomically call)"
             self.get_logger().warn(f"parameter change refused: {reason}")

@@ -78,8 +78,9 @@ class ScenarioPublisher(Node):
                 values[p.name] = p.value
         try:
             scenario = self._load(values)
-        except ValueError as exc:
-            reason = str(exc)
+        except Exception as exc:  # noqa: BLE001 - a bad value; or a bug, which must not stop the executor
+            reason = " ".join(str(exc).split()) if isinstance(exc, ValueError) else \
+                f"internal error while checking the parameters: {type(exc).__name__}: {common.clip(exc, 200)}"
             if len(changed & {"scenario", "variant"}) == 1 and "no such variant" in reason:
                 reason += " (to change both, set 'scenario' and 'variant' in one set_parameters_atomically call)"
             return SetParametersResult(successful=False, reason=reason)
