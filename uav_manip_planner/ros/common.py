@@ -22,6 +22,35 @@ def latched_qos(depth: int = 1) -> QoSProfile:
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+#: Requests a plan service keeps queued before the middleware drops new ones (docs/reliability.md).
+SERVICE_QUEUE_DEPTH = 1000
+#: The longest frame id a request may carry.
+MAX_FRAME_ID_CHARS = 256
+
+
+def service_qos(depth: int = SERVICE_QUEUE_DEPTH) -> QoSProfile:
+    """Reliable, volatile QoS of the plan services: a request queue of ``depth`` (the default 10 drops
+    requests that arrive while the executor is busy)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def clip(text: Any, limit: int = 120) -> str:
+    """``text`` as a string of at most about ``limit`` characters (the middle left out, its length said)."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    keep = max(8, limit // 2 - 12)
+    return f"{text[:keep]}...({len(text)} characters)...{text[-keep:]}"
+
+
+def check_request_frame(field: str, frame_id: str) -> None:
+    """ValueError for a request frame id longer than MAX_FRAME_ID_CHARS (the frame itself is checked
+    against the node's by the conversions)."""
+    if len(frame_id) > MAX_FRAME_ID_CHARS:
+        raise ValueError(f"{field} {clip(frame_id, 40)!r}: longer than {MAX_FRAME_ID_CHARS} characters")
+
+
 _FRAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_/]*$")
 _TOKEN_BAD = re.compile(r"[^A-Za-z0-9_]")
 
@@ -64,22 +93,47 @@ def variant_str(value: Any) -> str:
 
 def check_frame_id(frame_id: str) -> None:
     """ValueError unless ``frame_id`` is a usable frame name (not empty, no spaces, no leading '/')."""
+    if isinstance(frame_id, str) and len(frame_id) > MAX_FRAME_ID_CHARS:
+        raise ValueError(f"frame_id {clip(frame_id, 40)!r}: longer than {MAX_FRAME_ID_CHARS} characters")
     if not isinstance(frame_id, str) or not _FRAME_RE.match(frame_id):
         raise ValueError(f"frame_id {frame_id!r} is not a valid frame name (letters, digits, '_', '/', "
                          f"not starting with '/' or a digit)")
 
 
 def check_record_dir(path: str) -> None:
-    """ValueError unless ``path`` is '' or a directory that exists or can be created."""
+    """ValueError unless ``path`` is '' or a folder that exists or can be created and takes a file
+    (it is created, and a probe file written and removed: ``os.access`` says yes for /proc as root)."""
     if path == "":
         return
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise ValueError(f"record_dir {path!r} exists and is not a directory")
-    parent = path
-    while parent and not os.path.exists(parent):
-        parent = os.path.dirname(parent.rstrip(os.sep)) or "."
-    if not os.access(parent or ".", os.W_OK):
-        raise ValueError(f"record_dir {path!r}: {parent!r} is not writable")
+    from .. import files  # noqa: WPS433 - the core's file helpers
+    files.check_writable_dir(path, "record_dir")
+
+
+def watch_duplicate_name(node, period_s: float = 1.0, on_duplicate: Optional[Callable[[str], None]] = None):
+    """Warn (log an error, and call ``on_duplicate(message)``) when another node with this node's name
+    and namespace appears on the domain: services and parameter sets would then reach either at random.
+    Checks the graph every ``period_s``; warns again only after the duplicate has gone. Returns the timer."""
+    name, namespace = node.get_name(), node.get_namespace()
+    fqn = node.get_fully_qualified_name()
+    state = {"warned": False}
+
+    def check() -> None:
+        try:
+            count = sum(1 for n, ns in node.get_node_names_and_namespaces() if n == name and ns == namespace)
+        except Exception:  # noqa: BLE001 - the context is shutting down
+            return
+        if count > 1 and not state["warned"]:
+            state["warned"] = True
+            message = (f"another node named {fqn} runs on this domain ({count} in all): service calls and "
+                       f"parameter sets reach one of them at random; start this one with another name "
+                       f"(--ros-args -r __node:=NAME) or on another ROS_DOMAIN_ID")
+            node.get_logger().error(message)
+            if on_duplicate is not None:
+                on_duplicate(message)
+        elif count <= 1:
+            state["warned"] = False
+
+    return node.create_timer(period_s, check)
 
 
 def check_positive(name: str, value: float) -> None:
@@ -126,8 +180,9 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
     executor threads do. The node's ``stop()`` (if any) is then called, the
     executor shut down and the context with it; a watchdog started at the
     signal makes the process exit with code 0 after ``exit_deadline`` seconds
-    even if a thread hangs. Returns the exit code (1 when the node could not be
-    created).
+    even if a thread hangs. Returns the exit code: 0 after a signal, 1 when
+    the node could not be created or the executor stopped by itself (an
+    exception in it, e.g. MemoryError).
     """
     import signal
 
@@ -145,6 +200,7 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
     executor = MultiThreadedExecutor(num_threads=num_threads or 4)
     executor.add_node(node)
     stop, signalled = threading.Event(), threading.Event()
+    crashed: List[BaseException] = []
 
     def on_signal(signum, frame) -> None:
         signalled.set()
@@ -158,9 +214,9 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
             executor.spin()
         except ExternalShutdownException:
             pass
-        except Exception:  # noqa: BLE001 - the executor torn down under a spin that is stopping
+        except BaseException as exc:  # noqa: BLE001 - reported below; exit code 1
             if not signalled.is_set():
-                raise
+                crashed.append(exc)
         finally:
             stop.set()
 
@@ -186,4 +242,8 @@ def run(make_node: Callable[[], Any], args=None, exit_deadline: float = 1.5,
         rclpy.try_shutdown()
         spinner.join(0.5)
         watchdog.cancel()
+    if crashed:
+        exc = crashed[0]
+        sys.stderr.write(f"error: the executor stopped: {type(exc).__name__}: {clip(exc, 300)}\n")
+        return 1
     return 0
