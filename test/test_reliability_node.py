@@ -266,7 +266,7 @@ def test_hostile_scenario_parameter_refused_while_services_answer(ros_env, clien
         # a large valid scenario (just under the file limit) loads while plan requests are answered
         big = tmp_path / "large_valid.yaml"
         base = WALLED.read_text()
-        filler = "extra: [" + ", ".join(["[1.5, 2.5]"] * ((60_000 - len(base)) // 12)) + "]\n"
+        filler = "description: [" + ", ".join(["[1.5, 2.5]"] * ((60_000 - len(base)) // 12)) + "]\n"
         big.write_text(base + filler)
         t0 = time.monotonic()
         fs = set_scenario(big)
