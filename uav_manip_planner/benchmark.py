@@ -6,8 +6,11 @@ contract (``check.check_plan``). ``summary.json`` has a row per run,
 runtime, nodes in tree, nodes in path, sampled nodes, min distance to goal)
 beside the report's own numbers, and, when several planners ran, their
 comparison (median and 90th-percentile time, QP solves and microseconds per
-QP, speed-up on seeds both solve, drone effort and path length);
-``summary.png`` charts it.
+QP, speed-up on seeds both solve, drone effort and path length), and the
+plans' speed in bare QP solves (:mod:`qp_unit`: each run's CPU time of
+``api.plan`` over the CPU time of one bare DAQP solve in the same worker
+process); ``summary.png`` charts it. The runs go to a local process pool or,
+with ``--backend ray``, to Ray (:mod:`sweep`, docs/benchmark.md).
 """
 from __future__ import annotations
 
@@ -17,10 +20,12 @@ import os
 import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Dict, List, Optional
 
 import numpy as np
+
+from .qp_unit import process_unit
+from .sweep import BACKENDS, ProgressBar, check_address, run_jobs
 
 # The report's tables 5.1-5.11 (averages over 5 runs). None: not given.
 # (successes, runtime_s, tree_nodes, path_nodes, sampled_nodes, min_goal_distance)
@@ -46,7 +51,8 @@ def run_one(job: dict) -> dict:
     from . import api
     from .check import check_plan
     from .plan_io import write_json
-    t0 = time.perf_counter()
+    unit = process_unit()
+    c0, t0 = time.process_time(), time.perf_counter()
     expect = api.load_scenario(job["scenario"], job["variant"]).expect
     try:
         r = api.plan(job["scenario"], job["variant"], planner=job["planner"], seed=job["seed"],
@@ -56,8 +62,9 @@ def run_one(job: dict) -> dict:
                 "seed": job["seed"], "expect": expect, "refused": True, "success": False, "reason": str(e),
                 "planning_time_s": time.perf_counter() - t0, "wall_time_s": time.perf_counter() - t0,
                 "tree_nodes": 0, "path_nodes": 0, "sampled_nodes": 0, "min_goal_distance": None, "qp_solves": 0,
-                "qp_time_s": 0.0, "valid": True, "violations": [], "plan_file": None}
-    wall = time.perf_counter() - t0
+                "qp_time_s": 0.0, "valid": True, "violations": [], "plan_file": None,
+                "cpu_time_s": time.process_time() - c0, "bare_qp_s": unit}
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     path = os.path.join(job["out"], "plans", f"{job['scenario']}-{job['variant']}-{job['planner']}-{job['seed']}.json")
     write_json(path, r.document)
     s = r.document["stats"]
@@ -68,7 +75,8 @@ def run_one(job: dict) -> dict:
             "min_goal_distance": s["min_goal_distance"], "qp_solves": s["qp_solves"], "qp_time_s": s["qp_time_s"],
             "effort": s.get("effort"), "drone_path_length": s.get("drone_path_length"),
             "max_drone_jump": s.get("max_drone_jump"), "valid": not violations,
-            "violations": violations[:5], "plan_file": os.path.relpath(path, job["out"])}
+            "violations": violations[:5], "plan_file": os.path.relpath(path, job["out"]),
+            "cpu_time_s": cpu, "bare_qp_s": unit}
 
 
 def _fmt(x, nd=3):
@@ -174,6 +182,63 @@ def summarize(rows: List[dict], planners: List[str]) -> str:
     return "\n".join(out) + "\n" + refusals(rows)
 
 
+def _variants(rows: List[dict]) -> List[tuple]:
+    """The (scenario, variant) pairs of the rows, in their order."""
+    keys = []
+    for r in rows:
+        k = (r["scenario"], r["variant"])
+        if k not in keys:
+            keys.append(k)
+    return keys
+
+
+def _median(vals):
+    return statistics.median(vals) if vals else None
+
+
+def speed_summary(rows: List[dict], planners: List[str]) -> List[dict]:
+    """Per variant and planner, the plans' speed in the unit of :mod:`qp_unit` (summary.json
+    ``speed``): over all runs (successful or not) the median CPU time of ``api.plan``, the median
+    of each run's CPU time over its own process's bare-solve unit (``bare_qp_units``), and the
+    median of each run's CPU time over (its QP solves x that unit) (``per_qp_solve``)."""
+    out = []
+    for k in _variants(rows):
+        for p in planners:
+            rs = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p
+                  and r.get("cpu_time_s") is not None and r.get("bare_qp_s")]
+            if not rs:
+                continue
+            out.append({"scenario": k[0], "variant": k[1], "planner": p, "runs": len(rs),
+                        "successes": sum(bool(r["success"]) for r in rs),
+                        "bare_qp_us": 1e6 * _median([r["bare_qp_s"] for r in rs]),
+                        "median_cpu_time_s": _median([r["cpu_time_s"] for r in rs]),
+                        "median_qp_solves": _median([r["qp_solves"] for r in rs]),
+                        "bare_qp_units": _median([r["cpu_time_s"] / r["bare_qp_s"] for r in rs]),
+                        "per_qp_solve": _median([r["cpu_time_s"] / (r["qp_solves"] * r["bare_qp_s"])
+                                                 for r in rs if r["qp_solves"]])})
+    return out
+
+
+def speed_table(speed: List[dict]) -> str:
+    """The markdown section of :func:`speed_summary` (appended to summary.md)."""
+    units = [s["bare_qp_us"] for s in speed]
+    out = ["## Speed in bare QP solves", "",
+           "CPU time of `api.plan` in the worker (`time.process_time`), divided by the CPU time of one bare",
+           "DAQP solve (8 variables, 3 equalities, 5 bounds; the least of 5 batches of 2000 solves) measured",
+           "in the same worker process (`uav_manip_planner/qp_unit.py`). Medians over all runs of the",
+           "variant. 'per QP solve': a run's CPU time over (its QP solves x one bare solve).", ""]
+    if units:
+        out += [f"Bare solve: {min(units):.2f} to {max(units):.2f} us (median per variant).", ""]
+    out.append("| scenario | variant | planner | successes | bare solve [us] | median CPU time [s] | "
+               "median QP solves | median [bare solves] | median per QP solve |")
+    out.append("|---|---|---|---|---|---|---|---|---|")
+    for s in speed:
+        out.append(f"| {s['scenario']} | {s['variant']} | {s['planner']} | {s['successes']}/{s['runs']} | "
+                   f"{s['bare_qp_us']:.2f} | {_fmt(s['median_cpu_time_s'])} | {_fmt(s['median_qp_solves'], 4)} | "
+                   f"{s['bare_qp_units']:.0f} | {_fmt(s['per_qp_solve'])} |")
+    return "\n".join(out) + "\n"
+
+
 def chart(rows: List[dict], planners: List[str], path: str) -> None:
     """A PNG of the comparison: successes, median planning time and mean drone effort per variant
     and planner."""
@@ -209,6 +274,22 @@ def chart(rows: List[dict], planners: List[str], path: str) -> None:
     plt.close(fig)
 
 
+def choose_variants(items: Optional[List[str]], every: List[tuple]) -> List[tuple]:
+    """The (scenario, variant) pairs named by ``--variants`` items (``SCENARIO`` for all its variants,
+    ``SCENARIO:VARIANT`` for one), in the order named and without repeats; every pair of ``every``
+    when there are none. ValueError names an item that matches nothing."""
+    if not items:
+        return list(every)
+    chosen = []
+    for item in items:
+        name, _, var = item.partition(":")
+        match = [kv for kv in every if kv[0] == name and (not var or kv[1] == var)]
+        if not match:
+            raise ValueError(f"--variants {item!r}: no such scenario/variant")
+        chosen += [m for m in match if m not in chosen]
+    return chosen
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     from . import api
     from .planner import PLANNERS
@@ -222,6 +303,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--time-limit", type=float, default=60.0, help="per run, s (default 60)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
     p.add_argument("--out", default="results/bench", help="output folder")
+    p.add_argument("--backend", choices=BACKENDS, default="pool",
+                   help="pool: local worker processes (default); ray: Ray tasks (docs/benchmark.md)")
+    p.add_argument("--address", default=None,
+                   help="with --backend ray: an existing Ray cluster's address (HOST:PORT or ray://HOST:PORT); "
+                        "default: a local Ray of its own with --jobs CPUs")
     args = p.parse_args(argv)
     planners = [x for x in args.planner.split(",") if x]
     bad = [x for x in planners if x not in PLANNERS]
@@ -229,37 +315,38 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"uav-manip-bench: error: --planner {bad}: unknown (known: {', '.join(PLANNERS)})" if bad else
               "uav-manip-bench: error: --seeds must be >= 1", file=sys.stderr)
         return 2
-    every = api.list_variants(None if args.suite == "all" or args.variants else args.suite)
-    if args.variants:
-        chosen = []
-        for item in args.variants:
-            name, _, var = item.partition(":")
-            match = [kv for kv in every if kv[0] == name and (not var or kv[1] == var)]
-            if not match:
-                print(f"uav-manip-bench: error: --variants {item!r}: no such scenario/variant", file=sys.stderr)
-                return 2
-            chosen += [m for m in match if m not in chosen]
-    else:
-        chosen = every
+    if args.address and args.backend != "ray":
+        print(f"uav-manip-bench: error: --address {args.address!r}: needs --backend ray", file=sys.stderr)
+        return 2
+    if args.address:
+        try:
+            check_address(args.address)
+        except (ValueError, ConnectionError) as e:
+            print(f"uav-manip-bench: error: --address: {e}", file=sys.stderr)
+            return 2
+    try:
+        chosen = choose_variants(args.variants,
+                                 api.list_variants(None if args.suite == "all" or args.variants else args.suite))
+    except ValueError as e:
+        print(f"uav-manip-bench: error: {e}", file=sys.stderr)
+        return 2
     jobs = [{"scenario": s, "variant": v, "planner": pl, "seed": seed, "time_limit": args.time_limit,
              "out": args.out} for (s, v) in chosen for pl in planners for seed in range(args.seeds)]
     os.makedirs(os.path.join(args.out, "plans"), exist_ok=True)
     rows: List[dict] = []
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as ex:
-        futs = {ex.submit(run_one, j): j for j in jobs}
-        for i, f in enumerate(as_completed(futs), 1):
-            j = futs[f]
-            r = f.result()
-            rows.append(r)
-            print(f"[{i}/{len(jobs)} {time.perf_counter() - t0:6.0f} s] {j['scenario']} {j['variant']} {j['planner']} "
-                  f"seed {j['seed']}: {'ok' if r['success'] else 'no plan'} {r['planning_time_s']:.2f} s"
-                  f"{'' if r['valid'] else ' INVALID PLAN'}", file=sys.stderr, flush=True)
+    bar = ProgressBar(len(jobs))
+    for j, r in run_jobs(run_one, jobs, backend=args.backend, processes=args.jobs, address=args.address):
+        rows.append(r)
+        bar.advance(f"{j['scenario']} {j['variant']} {j['planner']} seed {j['seed']}: "
+                    f"{'ok' if r['success'] else 'no plan'} {r['planning_time_s']:.2f} s",
+                    warning="" if r["valid"] else f"INVALID PLAN: {r['plan_file']}")
     order = {(s, v): i for i, (s, v) in enumerate(chosen)}
     rows.sort(key=lambda r: (order[(r["scenario"], r["variant"])], planners.index(r["planner"]), r["seed"]))
+    speed = speed_summary(rows, planners)
     with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump({"seeds": args.seeds, "planners": planners, "time_limit": args.time_limit, "rows": rows}, f, indent=1)
-    md = summarize(rows, planners)
+        json.dump({"seeds": args.seeds, "planners": planners, "time_limit": args.time_limit,
+                   "backend": args.backend, "rows": rows, "speed": speed}, f, indent=1)
+    md = summarize(rows, planners) + "\n" + speed_table(speed)
     with open(os.path.join(args.out, "summary.md"), "w", encoding="utf-8") as f:
         f.write(md)
     chart(rows, planners, os.path.join(args.out, "summary.png"))
