@@ -169,3 +169,11 @@ def test_pool_and_ray_sweeps_give_the_same_rows(tmp_path):
             assert r["cpu_time_s"] > 0 and 1e-7 < r["bare_qp_s"] < 1e-3
             # api.plan's CPU time includes its QP solves, each at least about a bare solve
             assert r["cpu_time_s"] > r["qp_solves"] * r["bare_qp_s"]
+
+
+def test_choose_variants_keeps_the_order_named_without_repeats():
+    every = [("a", "1"), ("a", "2"), ("b", "1")]
+    assert benchmark.choose_variants(None, every) == every
+    assert benchmark.choose_variants(["b", "a:2", "a"], every) == [("b", "1"), ("a", "2"), ("a", "1")]
+    with pytest.raises(ValueError, match="'a:3'"):
+        benchmark.choose_variants(["a:3"], every)
