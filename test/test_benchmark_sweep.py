@@ -100,6 +100,22 @@ def test_address_errors_are_clear_and_fast():
     assert p.returncode == 2 and "no Ray cluster answers" in p.stderr, p.stderr
 
 
+def _mark_or_fail(job):
+    """A worker for the pool test: job 1 raises; the others leave a file saying they ran."""
+    if job["n"] == 1:
+        raise ValueError("job one refuses")
+    open(os.path.join(job["dir"], str(job["n"])), "w").close()
+    return {"n": job["n"]}
+
+
+def test_a_failing_run_ends_the_pool_sweep_naming_the_run(tmp_path):
+    jobs = [{"n": n, "dir": str(tmp_path), "out": "x"} for n in range(40)]
+    with pytest.raises(sweep.JobError, match=r"run n=1, dir=.*: ValueError: job one refuses") as err:
+        list(sweep.run_jobs(_mark_or_fail, jobs, backend="pool", processes=1))
+    assert err.value.job is jobs[1]
+    assert len(os.listdir(tmp_path)) < 10  # the jobs not yet started were cancelled
+
+
 VARIANTS = ["square_on_surface:3", "square_with_single_drone:4"]
 SAME = ("scenario", "variant", "planner", "seed", "success", "reason", "tree_nodes", "sampled_nodes", "path_nodes",
         "min_goal_distance", "qp_solves", "valid", "plan_file")

@@ -25,7 +25,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .qp_unit import process_unit
-from .sweep import BACKENDS, ProgressBar, check_address, run_jobs
+from .sweep import BACKENDS, JobError, ProgressBar, check_address, run_jobs
 
 # The report's tables 5.1-5.11 (averages over 5 runs). None: not given.
 # (successes, runtime_s, tree_nodes, path_nodes, sampled_nodes, min_goal_distance)
@@ -335,11 +335,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     os.makedirs(os.path.join(args.out, "plans"), exist_ok=True)
     rows: List[dict] = []
     bar = ProgressBar(len(jobs))
-    for j, r in run_jobs(run_one, jobs, backend=args.backend, processes=args.jobs, address=args.address):
-        rows.append(r)
-        bar.advance(f"{j['scenario']} {j['variant']} {j['planner']} seed {j['seed']}: "
-                    f"{'ok' if r['success'] else 'no plan'} {r['planning_time_s']:.2f} s",
-                    warning="" if r["valid"] else f"INVALID PLAN: {r['plan_file']}")
+    try:
+        for j, r in run_jobs(run_one, jobs, backend=args.backend, processes=args.jobs, address=args.address):
+            rows.append(r)
+            bar.advance(f"{j['scenario']} {j['variant']} {j['planner']} seed {j['seed']}: "
+                        f"{'ok' if r['success'] else 'no plan'} {r['planning_time_s']:.2f} s",
+                        warning="" if r["valid"] else f"INVALID PLAN: {r['plan_file']}")
+    except JobError as e:
+        print(f"uav-manip-bench: error: {e}", file=sys.stderr)
+        return 1
     order = {(s, v): i for i, (s, v) in enumerate(chosen)}
     rows.sort(key=lambda r: (order[(r["scenario"], r["variant"])], planners.index(r["planner"]), r["seed"]))
     speed = speed_summary(rows, planners)

@@ -55,12 +55,29 @@ class ProgressBar:
         self.stream.flush()
 
 
+class JobError(RuntimeError):
+    """A job's worker raised: the message names the job (all its fields but ``out``) and the error."""
+
+    def __init__(self, job: dict, error: BaseException):
+        fields = ", ".join(f"{k}={v!r}" for k, v in job.items() if k != "out")
+        super().__init__(f"run {fields}: {type(error).__name__}: {error}")
+        self.job = job
+
+
 def run_pool(worker: Worker, jobs: List[dict], processes: int) -> Iterator[Tuple[dict, dict]]:
-    """The jobs on a local pool of ``processes`` worker processes, as they finish."""
+    """The jobs on a local pool of ``processes`` worker processes, as they finish. When one raises,
+    the jobs not started are cancelled and :class:`JobError` is raised (after the running ones end)."""
     with ProcessPoolExecutor(max_workers=max(1, processes)) as ex:
         futs = {ex.submit(worker, j): j for j in jobs}
-        for f in as_completed(futs):
-            yield futs[f], f.result()
+        try:
+            for f in as_completed(futs):
+                try:
+                    row = f.result()
+                except Exception as e:
+                    raise JobError(futs[f], e) from e
+                yield futs[f], row
+        finally:
+            ex.shutdown(wait=False, cancel_futures=True)
 
 
 def _remote_run(worker: Worker, job: dict) -> Tuple[dict, Optional[str]]:
@@ -82,7 +99,8 @@ def run_ray(worker: Worker, jobs: List[dict], address: Optional[str] = None,
     """The jobs as Ray tasks (one CPU each), as they finish. ``address`` None: a new local Ray of
     this process (``processes`` CPUs), shut down at the end; otherwise the existing cluster at
     ``address`` (``HOST:PORT`` of its head, or ``ray://HOST:PORT`` for Ray Client), which is left
-    running. Each plan file comes back with its row and is written under the job's ``out``."""
+    running. Each plan file comes back with its row and is written under the job's ``out``. A task
+    that raises ends the sweep with :class:`JobError` (the driver's exit ends its other tasks)."""
     if address:
         check_address(address)
         import ray
@@ -105,7 +123,10 @@ def run_ray(worker: Worker, jobs: List[dict], address: Optional[str] = None,
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             job = refs[ready[0]]
-            row, text = ray.get(ready[0])
+            try:
+                row, text = ray.get(ready[0])
+            except Exception as e:
+                raise JobError(job, e) from e
             if text is not None:
                 path = os.path.join(job["out"], row["plan_file"])
                 os.makedirs(os.path.dirname(path), exist_ok=True)
