@@ -339,7 +339,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         for j, r in run_jobs(run_one, jobs, backend=args.backend, processes=args.jobs, address=args.address):
             rows.append(r)
             bar.advance(f"{j['scenario']} {j['variant']} {j['planner']} seed {j['seed']}: "
-                        f"{'ok' if r['success'] else 'no plan'} {r['planning_time_s']:.2f} s",
+                        f"{'ok' if r['success'] else 'refused' if r.get('refused') else 'no plan'} "
+                        f"{r['planning_time_s']:.2f} s",
                         warning="" if r["valid"] else f"INVALID PLAN: {r['plan_file']}")
     except JobError as e:
         print(f"uav-manip-bench: error: {e}", file=sys.stderr)
