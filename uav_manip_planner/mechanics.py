@@ -234,19 +234,19 @@ _VELOCITY_ROWS = {
 
 def velocity_constraints(state: PoseState, modes: Modes):
     """(3.22)-(3.24): A v_o = b, C v_o >= l, with v_c = G^T v_o (3.14) of the environment contacts."""
-    A_rows, b, C_rows, l = [], [], [], []
-    for i, (c, m) in enumerate(zip(state.env, modes)):
+    zero, rows, signs = [], [], []
+    for i, m in enumerate(modes[:len(state.env)]):
         if m not in _VELOCITY_ROWS:
             raise ValueError(f"environment contact {i}: unknown mode {m!r}")
-        Gi_T = state.G[:, 2 * i:2 * i + 2].T  # rows: v_cx, v_cy
-        zero, positive = _VELOCITY_ROWS[m]
-        for k in zero:
-            A_rows.append(Gi_T[k]); b.append(0.0)
+        z, positive = _VELOCITY_ROWS[m]
+        zero += [2 * i + k for k in z]
         for k, sign in positive:
-            C_rows.append(sign * Gi_T[k]); l.append(VELOCITY_MARGIN)
-    A = np.array(A_rows) if A_rows else np.zeros((0, 3))
-    C = np.array(C_rows) if C_rows else np.zeros((0, 3))
-    return A, np.array(b, float), C, np.array(l, float)
+            rows.append(2 * i + k)
+            signs.append(sign)
+    GT = state.G.T  # row 2i + k: v_cx (k = 0) or v_cy (k = 1) of contact i
+    A = GT[zero] if zero else np.zeros((0, 3))
+    C = GT[rows] * np.array(signs)[:, None] if rows else np.zeros((0, 3))
+    return A, np.zeros(len(zero)), C, np.full(len(rows), VELOCITY_MARGIN)
 
 
 def modes_admitting(state: PoseState, v, tol: float = 1e-8) -> List[set]:
