@@ -27,9 +27,12 @@ def plot_plan(doc: dict, tree: Optional[dict], path: str, max_states: int = 8) -
     from matplotlib.patches import Polygon
 
     fig, ax = plt.subplots(figsize=(10, 5.5), dpi=110)
-    for shape in doc["environment"]:
-        v = np.asarray(shape["vertices"])
+    shapes = [np.asarray(shape["vertices"]) for shape in doc["environment"]]
+    span = max((v[:, 0].max() for v in shapes), default=1.0) - min((v[:, 0].min() for v in shapes), default=0.0)
+    for shape, v in zip(doc["environment"], shapes):
         ax.add_patch(Polygon(v, closed=True, fc=friction_color(shape["friction"]), ec="k", lw=0.8, alpha=0.55))
+        if v[:, 0].max() - v[:, 0].min() < span / 12:
+            continue  # too narrow for its label (a world of many small shapes): its colour tells its friction
         c = v.mean(axis=0)
         ax.text(c[0], min(v[:, 1].max() - 0.12, c[1] + 0.3), f"{shape['name']}\nmu={shape['friction']:g}",
                 ha="center", va="top", fontsize=7)
