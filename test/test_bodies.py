@@ -156,3 +156,18 @@ def test_multi_drone_plans_keep_their_bodies_apart(plank):
         assert check_plan(r.document) == []
         pos = np.array([w["drone_positions"] for w in r.document["waypoints"]])
         assert np.linalg.norm(pos[:, 0] - pos[:, 1], axis=1).min() >= 0.2 - 1e-9
+
+
+def test_many_drones_are_checked_all_pairs_at_once_with_the_same_answers(monkeypatch):
+    """Beyond a few drones the pair checks run on all pairs at once (numpy); they find the same first
+    pair as the loops."""
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        n = 12
+        a, b, r = rng.uniform(0, 3, (n, 2)), rng.uniform(0, 3, (n, 2)), np.full(n, 0.1)
+        fast = bodies.closest_pair(a, r), bodies.closest_in_flight(a, b, r)
+        monkeypatch.setattr(bodies, "_FEW", 100)
+        slow = bodies.closest_pair(a, r), bodies.closest_in_flight(a, b, r)
+        monkeypatch.setattr(bodies, "_FEW", 8)
+        for f, s in zip(fast, slow):
+            assert (f is None) == (s is None) and (f is None or (f[:2] == s[:2] and f[2] == pytest.approx(s[2])))

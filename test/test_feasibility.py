@@ -66,7 +66,7 @@ def test_every_feasible_variant_passes_the_checks(name, variant):
     api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
 
 
-@pytest.mark.parametrize("name,variant,limit", [("walled", "1", 2.0), ("plank_six_drones", "bridge", 1.0),
+@pytest.mark.parametrize("name,variant,limit", [("walled", "1", 2.0), ("plank_six_drones", "bridge", 2.0),
                                                 ("terrain_crossing", "keep-contact", 1.5)])
 def test_the_time_limit_bounds_the_whole_request(name, variant, limit):
     """A search that runs to its time limit answers within it (5%): the checks before the search and

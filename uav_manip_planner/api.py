@@ -50,8 +50,14 @@ def _pose(value, field: str) -> np.ndarray:
     return q
 
 
+#: Time the checks before a search may take (s; at most CHECK_SHARE of the request's time limit): a check
+#: that has not decided by then refuses nothing and leaves the request to the search.
+CHECK_BUDGET = 1.0
+CHECK_SHARE = 0.25
+
+
 def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics: Optional[Mechanics] = None,
-                  options: Optional[PlannerOptions] = None) -> None:
+                  options: Optional[PlannerOptions] = None, time_limit: Optional[float] = None) -> None:
     """Raise ValueError naming the field, the value and the reason when a request cannot be planned,
     before any search (feasibility.py): start and goal finite, in the bounds, no overlap, each held
     motionless by some contact mode within the drone limits (the goal: some pose within the goal
@@ -63,8 +69,14 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
         raise ValueError(f"goal_radius: {goal_radius!r}: must be a finite number > 0")
     opts = options or PLANNERS["default"]
     mech = mechanics or Mechanics(scenario, QPSolver(opts.qp_backend))
-    feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r)
-    problem = feasibility.motion_problem(make_planner(scenario, opts, start, goal, goal_radius, 0, mech), start, goal)
+    end = time.perf_counter() + (CHECK_BUDGET if time_limit is None else min(CHECK_BUDGET, CHECK_SHARE * time_limit))
+
+    def out_of_time() -> bool:
+        return time.perf_counter() > end
+    feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r, out_of_time)
+    probe = make_planner(scenario, opts, start, goal, goal_radius, 0, mech)
+    probe.deadline = out_of_time
+    problem = feasibility.motion_problem(probe, start, goal)
     if problem:
         raise feasibility.Infeasible(f"start: {start.round(4).tolist()}: {problem}")
 
@@ -90,7 +102,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     q1 = sc.goal if goal is None else _pose(goal, "goal")
     radius = sc.goal_radius if goal_radius is None else float(goal_radius)
     mech = Mechanics(sc, QPSolver(opts.qp_backend))
-    check_request(sc, q0, q1, radius, mech, opts)
+    check_request(sc, q0, q1, radius, mech, opts, time_limit)
     rrt = make_planner(sc, opts, q0, q1, radius, int(seed), mech)
     result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop, started=started)
     waypoints = plan_io.build_waypoints(mech, result)

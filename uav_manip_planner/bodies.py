@@ -120,9 +120,22 @@ def segments_cross(a0, a1, b0, b1, tol: float = 1e-12) -> bool:
                ((d1, b0, b1, a0), (d2, b0, b1, a1), (d3, a0, a1, b0), (d4, a0, a1, b1)))
 
 
+def _first_pair(bad: np.ndarray, dist: np.ndarray) -> Optional[Tuple[int, int, float]]:
+    """The first (i, j) with i < j where the (n, n) mask ``bad`` holds, with dist[i, j]; or None."""
+    hit = np.argwhere(np.triu(bad, 1))
+    if len(hit) == 0:
+        return None
+    i, j = (int(k) for k in hit[0])
+    return i, j, float(dist[i, j])
+
+
 def closest_pair(positions: np.ndarray, radii: np.ndarray) -> Optional[Tuple[int, int, float]]:
     """The first pair (i, j, distance) of drones closer than r_i + r_j, or None."""
     n = len(positions)
+    if n > _FEW:  # all pairs at once
+        p = np.asarray(positions, float)
+        dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+        return _first_pair(dist < radii[:, None] + radii[None, :] - SPACING_TOL, dist)
     for i in range(n - 1):
         for j in range(i + 1, n):
             d = math.hypot(positions[i][0] - positions[j][0], positions[i][1] - positions[j][1])
@@ -136,6 +149,15 @@ def closest_in_flight(a: np.ndarray, b: np.ndarray, radii: np.ndarray) -> Option
     straight from positions a to positions b at the same pace (drone k at a_k + t (b_k - a_k),
     0 <= t <= 1), or None."""
     n = len(a)
+    if n > _FEW:  # all pairs at once
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        r0 = a[:, None, :] - a[None, :, :]
+        dr = (b[:, None, :] - b[None, :, :]) - r0
+        dd = np.einsum("ijk,ijk->ij", dr, dr)
+        t = np.clip(-np.einsum("ijk,ijk->ij", r0, dr) / np.where(dd < 1e-18, 1.0, dd), 0.0, 1.0)
+        t[dd < 1e-18] = 0.0
+        dist = np.linalg.norm(r0 + t[:, :, None] * dr, axis=2)
+        return _first_pair(dist < radii[:, None] + radii[None, :] - SPACING_TOL, dist)
     for i in range(n - 1):
         for j in range(i + 1, n):
             r0x, r0y = a[i][0] - a[j][0], a[i][1] - a[j][1]
@@ -146,6 +168,19 @@ def closest_in_flight(a: np.ndarray, b: np.ndarray, radii: np.ndarray) -> Option
             if d < radii[i] + radii[j] - SPACING_TOL:
                 return i, j, d
     return None
+
+
+def _crossing_candidates(cables: List[int], attachments: np.ndarray, positions: np.ndarray):
+    """The pairs (i, j) of taut cables whose segments may cross: all pairs of few cables; of many, the
+    pairs whose bounding boxes meet (the rest cannot cross)."""
+    if len(cables) <= _FEW:
+        return [(i, j) for k, i in enumerate(cables) for j in cables[k + 1:]]
+    c = np.asarray(cables)
+    lo = np.minimum(attachments[c], positions[c])
+    hi = np.maximum(attachments[c], positions[c])
+    meet = (lo[:, None, 0] <= hi[None, :, 0]) & (lo[None, :, 0] <= hi[:, None, 0]) & \
+        (lo[:, None, 1] <= hi[None, :, 1]) & (lo[None, :, 1] <= hi[:, None, 1])
+    return [(int(c[a]), int(c[b])) for a, b in np.argwhere(np.triu(meet, 1))]
 
 
 class Bodies:
@@ -179,10 +214,9 @@ class Bodies:
             return (f"{self.names[i]} and {self.names[j]}: {d:.3f} m apart, their bodies need "
                     f"{self.radii[i] + self.radii[j]:.3f} m")
         cables = [j for j, t in enumerate(taut) if t]
-        for k, i in enumerate(cables):
-            for j in cables[k + 1:]:
-                if segments_cross(attachments[i], positions[i], attachments[j], positions[j]):
-                    return f"the cables of {self.names[i]} and {self.names[j]} cross"
+        for i, j in _crossing_candidates(cables, attachments, positions):
+            if segments_cross(attachments[i], positions[i], attachments[j], positions[j]):
+                return f"the cables of {self.names[i]} and {self.names[j]} cross"
         c, s = math.cos(q[2]), math.sin(q[2])
         for j in cables:
             a, p = attachments[j], positions[j]

@@ -18,7 +18,7 @@ total thrust with the weight they carry ("object 10 kg + drones 1 kg need
 from __future__ import annotations
 
 import math
-from typing import List, Optional
+from typing import Callable, List, Optional
 
 import numpy as np
 
@@ -127,27 +127,31 @@ def goal_candidates(mech: Mechanics, goal, radius: float, w_r: float) -> List[np
     return [q for q in out if se2.distance(q, goal, w_r) < radius]
 
 
-def goal_problem(mech: Mechanics, goal, radius: float, w_r: float) -> Optional[str]:
+def goal_problem(mech: Mechanics, goal, radius: float, w_r: float,
+                 out_of_time: Callable[[], bool] = lambda: False) -> Optional[str]:
     """Why no plan can end within the goal radius: the goal's own problem when no pose near it is
-    held either; None when some pose there is a valid last waypoint."""
+    held either; None when some pose there is a valid last waypoint, or when ``out_of_time()``
+    before every candidate was tried (undecided: the search will tell)."""
     own = pose_problem(mech, goal)
     if own is None:
         return None
     for q in goal_candidates(mech, goal, radius, w_r)[1:]:
-        if pose_problem(mech, q) is None:
+        if out_of_time() or pose_problem(mech, q) is None:
             return None
     return f"{own}; nor is any pose within the goal radius {radius:g} of it"
 
 
-def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: float = 1.0) -> None:
-    """Raise :class:`Infeasible` when the request has no plan for a reason found without searching."""
+def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: float = 1.0,
+          out_of_time: Callable[[], bool] = lambda: False) -> None:
+    """Raise :class:`Infeasible` when the request has no plan for a reason found without searching
+    (the goal's neighbourhood only as far as ``out_of_time`` lets it be tried)."""
     problem = drone_problem(scenario)
     if problem:
         raise Infeasible(f"drones: {problem}")
     problem = pose_problem(mech, start)
     if problem:
         raise Infeasible(f"start: {_fmt(start)}: {problem}")
-    problem = goal_problem(mech, goal, radius, w_r)
+    problem = goal_problem(mech, goal, radius, w_r, out_of_time)
     if problem:
         raise Infeasible(f"goal: {_fmt(goal)}: {problem}")
 
@@ -155,14 +159,16 @@ def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: 
 def motion_problem(planner, start, goal) -> Optional[str]:
     """Why no motion leaves the start, or None: the extension of a fresh planner (make_planner's, not
     the one that will search) from its root towards the goal and the poses PROBE_REACH away along
-    each axis and some diagonals adds no node."""
+    each axis and some diagonals adds no node. None too when the planner's deadline stops the probes
+    first (undecided)."""
     start = np.asarray(start, float)
     targets = [np.asarray(goal, float)]
     for axis in np.vstack([np.eye(3), [[1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1]]]):
         step = PROBE_REACH * axis / (np.linalg.norm(axis[:2]) + abs(axis[2]))
         targets += [start + step, start - step]
     planner.mech.last_refusal = None
-    if any(planner.extend(0, t) for t in targets):
-        return None
+    for t in targets:
+        if planner.extend(0, t, planner.deadline) or planner.out_of_time():
+            return None  # a motion, or undecided in the time the checks have
     detail = planner.mech.last_refusal or "every contact mode that moves the object needs forces the cables cannot give"
     return f"no motion leaves it ({detail})"

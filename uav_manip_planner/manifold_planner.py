@@ -208,6 +208,8 @@ class ManifoldRRT(RRT):
         With allow_jump, a valid choice that jumps is returned (jumps True) when none stays close."""
         jumping = None
         for att in self.mech.attachment_candidates(st, tuple(env_modes), previous_att):
+            if self.out_of_time():
+                break
             modes = tuple(env_modes) + att
             held = self.mech.hold_forces(st, modes, previous_drones)
             if held is None:

@@ -188,6 +188,7 @@ class RRT:
         self.goal_radius = float(goal_radius)
         self.rng = np.random.default_rng(seed)
         self.nodes: List[Node] = [Node(self.start.copy(), None)]
+        self.deadline: Optional[Callable[[], bool]] = None  # True once the time limit or a cancel stops the work
         self._poses = np.zeros((max(16, options.max_nodes * 4), 3))
         self._poses[0] = self.start
         self.stats = PlanStats()
@@ -217,6 +218,10 @@ class RRT:
         self._poses[len(self.nodes)] = node.pose
         self.nodes.append(node)
         return len(self.nodes) - 1
+
+    def out_of_time(self) -> bool:
+        """Whether the run's time limit or a cancel has stopped the work (never outside a run)."""
+        return self.deadline is not None and self.deadline()
 
     def twist_norm(self, v) -> float:
         return math.hypot(v[0], v[1]) + self.opt.w_r * abs(v[2])
@@ -339,6 +344,7 @@ class RRT:
                 stop["reason"] = f"time limit of {time_limit:g} s reached"
             return stop["reason"] is not None
 
+        self.deadline = deadline  # the inner loops (modes, attachment choices) stop on it too
         while len(self.nodes) < self.opt.max_nodes and not (goals and after_goal >= self.opt.refine_iterations):
             if deadline():
                 reason = stop["reason"]
