@@ -22,12 +22,12 @@ from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
 from nav_msgs.srv import GetPlan  # noqa: E402
 
 from reliability_cases import bad_scenario_files  # noqa: E402
-from test_ros_nodes import (LONG_GOAL, LONG_START, PARAMS, QUICK_GOAL, SCENARIO, VARIANT, WALLED,  # noqa: E402
-                            Client, NodeProcess, _bad_requests, _status_values, ros_env, ros_install)
+# ros_install and ros_env are fixtures (colcon build of the package, the run's environment)
+from test_ros_nodes import (LONG_START, PARAMS, QUICK_GOAL, SCENARIO, VARIANT, WALLED,  # noqa: E402
+                            Client, NodeProcess, _bad_requests, _status_values, ros_env, ros_install)  # noqa: F401
 from uav_manip_planner import api  # noqa: E402
 from uav_manip_planner.ros import common, conversions as cv  # noqa: E402
 
-assert ros_env and ros_install  # fixtures used by this module
 REFUSE_S = 4.0   # the 2 s, with a margin for a shared machine (the figures: docs/reliability.md)
 KILLS = int(os.environ.get("RELIABILITY_NODE_KILLS", "8"))
 
