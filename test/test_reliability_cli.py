@@ -24,9 +24,10 @@ from uav_manip_planner import api
 
 BIN = Path(sys.prefix) / "bin"
 CLI = str(BIN / "uav-manip-plan")
-#: Refusal time limit of a bad input (the issue asks for 2 s; Python's start and the imports are about
-#: 0.6 s of it here, and the machine is shared, so the assertion keeps a margin).
-REFUSE_S = 4.0
+#: Refusal time limit of a bad input, the process's start included. The aim is 2 s (measured: 0.4-0.8 s,
+#: docs/reliability.md); the machine is shared by several test runs, where the start alone took 1.7 s,
+#: so the assertion keeps a wide margin: it is there to catch the minute-long parses of old.
+REFUSE_S = 10.0
 KILLS = int(os.environ.get("RELIABILITY_KILLS", "12"))
 
 
