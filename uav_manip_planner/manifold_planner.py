@@ -152,8 +152,8 @@ class ManifoldRRT(RRT):
         if self.opt.goal_first and self.stats.sampled_nodes == 0:
             return self.goal.copy()
         q = super().sample()
-        if self.opt.contact_samples > 0 and not np.array_equal(q, self.goal) and \
-                self.rng.random() < self.opt.contact_samples:
+        share = 1.0 if self.sc.require_contact else self.opt.contact_samples  # where every node touches
+        if share > 0 and not np.array_equal(q, self.goal) and self.rng.random() < share:
             y = self.mech.detector.rest_height(q[0], q[2])
             if y is not None and self.in_bounds((q[0], y)):
                 q[1] = y
@@ -333,7 +333,8 @@ class ManifoldRRT(RRT):
         if np.array_equal(q_rand, self.goal):
             self._goal_tried.add(i_near)
         steers = ["full", "translation"] if self.opt.translation_steer else ["full"]
-        if self.opt.lift_steer and not np.array_equal(q_rand, self.goal) and q_rand[1] > near.pose[1] + self.opt.step \
+        if self.opt.lift_steer and not self.sc.require_contact and not np.array_equal(q_rand, self.goal) and \
+                q_rand[1] > near.pose[1] + self.opt.step \
                 and (not self.opt.lift_when_blocked or
                 not self._straight_free(st, self.steer(near.pose, q_rand, "translation"), stop=_QUICK_PROBES)):
             steers.append("lift")  # (the way there is blocked soon:) lift clear first
