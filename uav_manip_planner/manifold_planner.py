@@ -36,7 +36,9 @@
 - Static-aware steering. Besides the direct velocity to the sample, its
   translational part (omega = 0) is tried: a square that one cable can hold
   only level is then carried level instead of being turned into poses no
-  cable can hold (square_with_single_drone 5).
+  cable can hold (square_with_single_drone 5). Towards a random sample
+  higher than the node, straight up to its height too (``lift_steer``): a
+  load with a wall or a block on its way is lifted clear first.
 - Use of the world. Where an extension follows only its few closest motions
   (towards the goal) and none of them keeps an environment contact, the
   closest motion that does (a pivot, a slide) replaces the last of them
@@ -53,10 +55,12 @@
   (M v_o / h = G lambda + F_e, ``quasi_dynamic_step``); that step lasts at
   most ``qd_time_step`` and its end pose needs no static equilibrium.
 - Resting samples (better sampling). A random sample is lowered onto the
-  environment (``contact_samples``): the pose at the sampled x and angle
-  that rests on what is below it. Uniform samples are mostly in the air,
-  where one or two cables cannot hold a turned object; resting ones pull the
-  tree towards poses the world holds.
+  environment with probability ``contact_samples`` (always where the
+  variant requires contact): the pose at the sampled x and angle that rests
+  on what is below it. Uniform samples are mostly in the air, where one or
+  two cables cannot hold a turned object; resting ones pull the tree
+  towards poses the world holds, and the rest in the air lead it over
+  obstacles.
 - Goal from the contact events. Once a path is found, the contact events of
   the tree near the goal (``event_radius`` goal radii) that cost less than
   the path are extended towards the goal, the closest first, and so are the
@@ -334,10 +338,8 @@ class ManifoldRRT(RRT):
             self._goal_tried.add(i_near)
         steers = ["full", "translation"] if self.opt.translation_steer else ["full"]
         if self.opt.lift_steer and not self.sc.require_contact and not np.array_equal(q_rand, self.goal) and \
-                q_rand[1] > near.pose[1] + self.opt.step \
-                and (not self.opt.lift_when_blocked or
-                not self._straight_free(st, self.steer(near.pose, q_rand, "translation"), stop=_QUICK_PROBES)):
-            steers.append("lift")  # (the way there is blocked soon:) lift clear first
+                q_rand[1] > near.pose[1] + self.opt.step:
+            steers.append("lift")  # lifted clear first, of what may be in the way
         # [distance to the wanted motion, v_o, steer kind, [env modes], {env modes: their own v_o}]
         groups: List[list] = []
         for kind in steers:

@@ -53,7 +53,6 @@ class PlannerOptions:
     max_drone_jump: float = float("inf")
     translation_steer: bool = False
     lift_steer: bool = False
-    lift_when_blocked: bool = False
     effort_weight: float = 0.0
     shortcut: bool = False
     refine_iterations: int = 0
