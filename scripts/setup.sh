@@ -12,7 +12,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 stamp=.venv/.requirements.sha
-want="$(cat requirements.txt setup.py | sha256sum | cut -d' ' -f1)"
+want="$(cat requirements.txt setup.py scripts/fix_ros_cmake_paths.py | sha256sum | cut -d' ' -f1)"
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "setup: installing Python packages (requirements.txt)" >&2
   .venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
@@ -22,6 +22,9 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   for exe in uav-manip-plan uav-manip-bench; do
     ln -sf "../lib/uav_manip_planner/$exe" ".venv/bin/$exe"
   done
+  # the ROS wheels' CMake files name their build machine's include folders: point them
+  # at this venv's (needed by colcon to build uav_manip_msgs; idempotent)
+  .venv/bin/python scripts/fix_ros_cmake_paths.py >&2
   echo "$want" > "$stamp"
 fi
 if [ -f test/js/package.json ]; then

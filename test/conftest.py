@@ -1,7 +1,14 @@
-"""Shared fixtures: plans produced once per session and re-checked by the contract tests."""
+"""Shared fixtures: plans produced once per session and re-checked by the contract tests; the colcon
+build of both ROS packages and its environment (test/ros_build.py), once per session."""
 import functools
+import os
+import sys
 
 import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from ros_build import ros_env, ros_install  # noqa: E402,F401  (session fixtures)
 
 from uav_manip_planner import api
 

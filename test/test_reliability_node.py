@@ -24,7 +24,7 @@ from nav_msgs.srv import GetPlan  # noqa: E402
 from reliability_cases import bad_scenario_files  # noqa: E402
 # ros_install and ros_env are fixtures (colcon build of the package, the run's environment)
 from test_ros_nodes import (LONG_START, PARAMS, QUICK_GOAL, SCENARIO, VARIANT, WALLED,  # noqa: E402
-                            Client, NodeProcess, _bad_requests, _status_values, ros_env, ros_install)  # noqa: F401
+                            Client, NodeProcess, _bad_requests, _status_values)  # noqa: F401
 from uav_manip_planner import api  # noqa: E402
 from uav_manip_planner.ros import common, conversions as cv  # noqa: E402
 

@@ -1,9 +1,9 @@
 """The ROS 2 nodes as a user runs them: colcon build, then the installed executables as processes.
 
-A session fixture builds the repository with the venv's colcon into a temp
-dir and computes the environment ``install/setup.bash`` would give
-(AMENT_PREFIX_PATH, PYTHONPATH), plus a random ROS_DOMAIN_ID and
-ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST so runs never cross-talk. The
+A session fixture (test/ros_build.py, through conftest.py) builds the
+repository with the venv's colcon into a temp dir and computes the
+environment ``install/setup.bash`` would give, plus a random ROS_DOMAIN_ID
+and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST so runs never cross-talk. The
 planner node and the scenario publisher run with ``--ros-args --params-file
 config/planner.yaml`` (scenario/variant overridden with ``-p`` to a case that
 plans in ~0.1 s); the test process is an rclpy client.
@@ -35,12 +35,11 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
+from ros_build import NodeProcess  # noqa: E402
 from uav_manip_planner import api, se2  # noqa: E402
 from uav_manip_planner.ros import common, conversions as cv  # noqa: E402
 
 REPO = FsPath(__file__).resolve().parents[1]
-PKG = "uav_manip_planner"
-COLCON = FsPath(sys.prefix) / "bin" / "colcon"
 PARAMS = REPO / "config" / "planner.yaml"
 SCENARIO, VARIANT, SEED = "square_with_single_drone", "4", 0   # plans in ~0.1 s
 # A request no plan meets but every check before the search passes: across the wall of walled.yaml
@@ -53,85 +52,7 @@ PUB = "/scenario_publisher"
 TIME_LIMIT = 60.0   # config/planner.yaml
 
 
-# --------------------------------------------------------------------------- build, environment, processes
-
-@pytest.fixture(scope="session")
-def ros_install(tmp_path_factory):
-    """``colcon build`` of the repository (pip-installed colcon) into a temp dir; the install prefix."""
-    if not COLCON.exists():
-        pytest.skip(f"no colcon at {COLCON}")
-    base = tmp_path_factory.mktemp("colcon")
-    cmd = [str(COLCON), "--log-base", str(base / "log"), "build", "--base-paths", str(REPO),
-           "--build-base", str(base / "build"), "--install-base", str(base / "install")]
-    proc = subprocess.run(cmd, cwd=base, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, f"colcon build failed:\n{proc.stdout}\n{proc.stderr}"
-    install = base / "install"
-    for exe in ("planner_node", "scenario_publisher", "plan_client"):
-        assert (install / PKG / "lib" / PKG / exe).is_file(), exe
-    assert (install / PKG / "share" / PKG / "config" / "planner.yaml").is_file()
-    assert (install / PKG / "share" / PKG / "scenarios" / f"{SCENARIO}.yaml").is_file()
-    assert (install / PKG / "share" / "ament_index" / "resource_index" / "packages" / PKG).is_file()
-    return install
-
-
-@pytest.fixture(scope="session")
-def ros_env(ros_install):
-    """The environment of a sourced ``install/setup.bash`` over the venv's ROS wheels, and the domain id."""
-    prefix = ros_install / PKG
-    site = prefix / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}" / "site-packages"
-    assert site.is_dir()
-    domain = 1 + (random.SystemRandom().randrange(100) + os.getpid()) % 100
-    env = dict(os.environ)
-    # hooks of share/uav_manip_planner/hook/*.dsv: prepend the prefix and its site-packages
-    env["AMENT_PREFIX_PATH"] = os.pathsep.join(
-        [str(prefix), sys.prefix] + [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p])
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(site)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
-    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
-               RCUTILS_COLORIZED_OUTPUT="0")
-    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    yield {"env": env, "domain": domain, "install": ros_install, "bin": prefix / "lib" / PKG}
-    for k, v in saved.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
-
-
-class NodeProcess:
-    """An installed executable run as a process, its output in a log file."""
-
-    def __init__(self, ros_env, exe: str, args, log_dir: FsPath, name: str):
-        self.log = log_dir / f"{name}.log"
-        self._fh = open(self.log, "w")
-        self.proc = subprocess.Popen([str(ros_env["bin"] / exe)] + list(args), env=ros_env["env"],
-                                     cwd=log_dir, stdout=self._fh, stderr=subprocess.STDOUT)
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def signal(self, sig, timeout: float = 5.0):
-        """Send ``sig``; return (exit code, seconds to exit)."""
-        t0 = time.monotonic()
-        self.proc.send_signal(sig)
-        try:
-            code = self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            code = self.proc.wait()
-        return code, time.monotonic() - t0
-
-    def stop(self):
-        if self.alive():
-            self.signal(signal.SIGINT)
-        self._fh.close()
-
-    def text(self) -> str:
-        self._fh.flush()
-        return self.log.read_text()
-
+# --------------------------------------------------------------------------- processes
 
 def _planner_args(*extra):
     return ["--ros-args", "--params-file", str(PARAMS), "-p", f"scenario:={SCENARIO}", "-p",
