@@ -9,6 +9,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=[PACKAGE, PACKAGE + ".*"]),
+    # message definitions of interfaces that have no wheel (tf2_msgs), read by interfaces.py
+    package_data={PACKAGE: ["interfaces/share/*/msg/*.msg", "interfaces/share/*/msg/*.json"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),

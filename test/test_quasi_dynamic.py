@@ -128,7 +128,7 @@ def test_default_plans_stay_static_version_1():
 
 
 def test_replay_labels_the_quasi_dynamic_waypoints():
-    from uav_manip_planner.recorder import state_markers
+    from uav_manip_planner.messages import state_markers
     doc = _dynamic_plan().document
     for k, w in enumerate(doc["waypoints"]):
         label = next(m["text"] for m in state_markers(doc, k, "world", 0)["markers"] if m["ns"] == "object/label")

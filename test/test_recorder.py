@@ -1,8 +1,8 @@
-"""MCAP log of a run (recorder.py), the Foxglove live view (live.py) and the Foxglove layout.
+"""MCAP bag of a run (recorder.py, messages.py), the Foxglove live view (live.py) and the Foxglove layout.
 
 The logs are checked with the readers Foxglove itself uses (test/js, Node:
 @mcap/core, @foxglove/rosmsg, @foxglove/rosmsg2-serialization) and with the
-Python mcap / mcap_ros2 readers. Documents: a handmade, physically consistent
+Python mcap / mcap_ros2 readers, and each bag folder with ``rosbags``. Documents: a handmade, physically consistent
 one (test/recorder_fixtures.py: both contact types, a loose cable) and, when
 ``uav_manip_planner.api.plan`` exists, the real planner's square_on_surface 1.
 """
@@ -31,14 +31,14 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from recorder_fixtures import equilibrium_residual, handmade_document, handmade_tree, planner_document  # noqa: E402
 
-from uav_manip_planner import frames, recorder  # noqa: E402
+from uav_manip_planner import frames, interfaces, messages, recorder  # noqa: E402
 from uav_manip_planner.live import LiveView  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 JS_DIR = ROOT / "test" / "js"
 LAYOUT = ROOT / "config" / "foxglove_layout.json"
 STEP = 0.5
-START = recorder.DEFAULT_START_NS
+START = messages.DEFAULT_START_NS
 STEP_NS = int(STEP * 1e9)
 
 
@@ -80,14 +80,26 @@ def decode_with_foxglove(path: Path) -> Dict[str, Any]:
     return json.loads(proc.stdout)
 
 
+def T(leaf: str) -> str:
+    """A topic of the planner's prefix."""
+    return messages.topic(leaf)
+
+
+def D(name: str, leaf: str) -> str:
+    """A drone topic of the planner's prefix."""
+    return messages.drone_topic(messages.name_token(name), leaf)
+
+
 def expected_counts(doc: Dict[str, Any]) -> Dict[str, int]:
     n = len(doc["waypoints"])
-    counts = {recorder.TOPIC_ENVIRONMENT: 1, recorder.TOPIC_OBJECT_PATH: 1, recorder.TOPIC_TREE: 1,
-              recorder.TOPIC_STATUS: 1, recorder.TOPIC_OBJECT_POSE: n, recorder.TOPIC_STATE: n}
+    counts = {T(messages.ENVIRONMENT): 1, T(messages.OBJECT_PATH): 1, T(messages.TREE_MARKERS): 1,
+              T(messages.STATUS): 1, T(messages.PLAN_MARKERS): 1, T(messages.DRONE_TRAJECTORY): 1,
+              messages.TOPIC_TF_STATIC: 1, T(messages.OBJECT_POSE): n, T(messages.STATE_MARKERS): n,
+              messages.TOPIC_TF: n}
     for d in doc["drones"]:
-        counts[f"/plan/{d['name']}/path"] = 1
-        counts[f"/plan/{d['name']}/thrust"] = n
-        counts[f"/plan/{d['name']}/thrust_norm"] = n
+        counts[D(d["name"], "path")] = 1
+        counts[D(d["name"], "thrust")] = n
+        counts[D(d["name"], "thrust_norm")] = n
     return counts
 
 
@@ -128,7 +140,7 @@ def test_foxglove_parsers_decode_every_message(runs, node_modules):
         counts = expected_counts(doc)
         assert {t: v["count"] for t, v in s["topics"].items()} == counts, label
         assert s["message_count"] == sum(counts.values()) == s["statistics_message_count"]
-        for t in recorder.topics_of(doc):
+        for t in messages.topics_of(doc):
             info = s["topics"][t.topic]
             assert info["schema"] == t.schema and info["schema_encoding"] == "ros2msg"
             assert info["message_encoding"] == "cdr"
@@ -140,7 +152,7 @@ def test_foxglove_parsers_decode_every_message(runs, node_modules):
             assert "offered_qos_profiles" in info["metadata"]
             if info["header_stamps_equal_log_times"] is not None:
                 assert info["header_stamps_equal_log_times"] is True, t.topic
-        for topic in (recorder.TOPIC_STATE, recorder.TOPIC_OBJECT_POSE):
+        for topic in (T(messages.STATE_MARKERS), T(messages.OBJECT_POSE), messages.TOPIC_TF):
             assert s["topics"][topic]["last_log_time"] == (START + (n - 1) * STEP_NS if n else None)
         # the object path, decoded by Foxglove, is the document's poses through frames.py
         assert len(s["object_path"]) == n
@@ -157,8 +169,8 @@ def test_foxglove_parsers_decode_every_message(runs, node_modules):
         for shape in doc["environment"]:
             assert f"{shape['name']} mu={shape['friction']:.2f}" in s["environment_texts"]
         for types in s["state_marker_types"]:
-            assert {recorder.TRIANGLE_LIST, recorder.LINE_STRIP, recorder.SPHERE, recorder.LINE_LIST,
-                    recorder.TEXT_VIEW_FACING} <= set(types)
+            assert {messages.TRIANGLE_LIST, messages.LINE_STRIP, messages.SPHERE, messages.LINE_LIST,
+                    messages.TEXT_VIEW_FACING} <= set(types)
         assert s["metadata"]["rosbag2"]["serialized_metadata"].startswith("version: 9\n")
 
 
@@ -195,9 +207,9 @@ def _same(decoded: Any, expected: Any, where: str) -> None:
 
 def test_python_readers_rosbag2_metadata_and_poses(runs):
     for label, doc, tree, path in runs:
-        header, summary, metadata, messages = _decoded(path)
+        header, summary, metadata, decoded = _decoded(path)
         assert header.profile == "ros2"
-        topics = {t.topic: t for t in recorder.topics_of(doc)}
+        topics = {t.topic: t for t in messages.topics_of(doc)}
         channels = {c.topic: c for c in summary.channels.values()}
         assert set(channels) == set(topics)
         for name, channel in channels.items():
@@ -219,7 +231,7 @@ def test_python_readers_rosbag2_metadata_and_poses(runs):
         bag = yaml.safe_load(metadata["rosbag2"]["serialized_metadata"])
         counts = expected_counts(doc)
         assert bag["version"] == 9 and bag["storage_identifier"] == "mcap" and bag["ros_distro"] == "jazzy"
-        assert bag["message_count"] == len(messages) == sum(counts.values())
+        assert bag["message_count"] == len(decoded) == sum(counts.values())
         assert bag["starting_time"]["nanoseconds_since_epoch"] == START
         assert bag["duration"]["nanoseconds"] == max(0, len(doc["waypoints"]) - 1) * STEP_NS
         assert bag["relative_file_paths"] == ["run.mcap"] and bag["files"][0]["path"] == "run.mcap"
@@ -232,23 +244,23 @@ def test_python_readers_rosbag2_metadata_and_poses(runs):
                 ("transient_local" if topics[t].latched else "volatile")
         # every decoded message equals what the builder made (catches misspelt fields: the encoder
         # would silently write defaults), and the log is in time order
-        expected = recorder.plan_messages(doc, tree, step_s=STEP)
-        assert [(m.topic, m.time_ns) for m in expected] == [(t, lt) for t, lt, _ in messages]
-        for m, (_, _, ros) in zip(expected, messages):
+        expected = messages.plan_messages(doc, tree, step_s=STEP)
+        assert [(m.topic, m.time_ns) for m in expected] == [(t, lt) for t, lt, _ in decoded]
+        for m, (_, _, ros) in zip(expected, decoded):
             _same(ros, m.message, m.topic)
         # poses through frames.py; the posed object polygon is the plane transform of the body polygon
         by = {}
-        for topic, _, ros in messages:
+        for topic, _, ros in decoded:
             by.setdefault(topic, []).append(ros)
         by = {t: by.get(t, []) for t in topics}
-        (path_msg,) = by[recorder.TOPIC_OBJECT_PATH]
+        (path_msg,) = by[T(messages.OBJECT_PATH)]
         for ps, wp in zip(path_msg.poses, doc["waypoints"]):
             p, o = ps.pose.position, ps.pose.orientation
             assert frames.point_from_3d((p.x, p.y, p.z)) == pytest.approx(wp["object_pose"][:2], abs=1e-12)
             theta = frames.angle_from_quaternion((o.x, o.y, o.z, o.w))
             assert math.isclose(math.cos(theta - wp["object_pose"][2]), 1.0, abs_tol=1e-12)
-        for state, wp in zip(by[recorder.TOPIC_STATE], doc["waypoints"]):
-            assert state.markers[0].action == recorder.DELETEALL
+        for state, wp in zip(by[T(messages.STATE_MARKERS)], doc["waypoints"]):
+            assert state.markers[0].action == messages.DELETEALL
             fill = next(m for m in state.markers if m.ns == "object/fill")
             o, p = fill.pose.orientation, fill.pose.position
             x, y, th = wp["object_pose"]
@@ -262,11 +274,111 @@ def test_python_readers_rosbag2_metadata_and_poses(runs):
             for m in cables:   # strained: one solid segment; loose: dashed (several segments)
                 assert (len(m.points) == 2) == (modes[m.id] == "strained")
         for i, d in enumerate(doc["drones"]):
-            for msg, norm, wp in zip(by[f"/plan/{d['name']}/thrust"], by[f"/plan/{d['name']}/thrust_norm"],
+            for msg, norm, wp in zip(by[D(d["name"], "thrust")], by[D(d["name"], "thrust_norm")],
                                      doc["waypoints"]):
                 v = msg.vector
                 assert (v.x, v.y, v.z) == pytest.approx(frames.vector_to_3d(wp["thrusts"][i]), abs=1e-12)
                 assert norm.data == pytest.approx(float(np.hypot(*wp["thrusts"][i])), abs=1e-12)
+
+
+def test_tf_and_drone_trajectory_decoded_by_foxglove(runs, node_modules):
+    """/tf has world->object and world->every drone at every waypoint (Foxglove's parsers); /tf_static the
+    attachments, start and goal; the MultiDOFJointTrajectory a joint per drone with the waypoint times."""
+    for label, doc, tree, path in runs:
+        s = decode_with_foxglove(path)
+        wps, drones = doc["waypoints"], doc["drones"]
+        assert len(s["tf"]) == len(wps), label
+        for k, (entry, wp) in enumerate(zip(s["tf"], wps)):
+            assert entry["log_time"] == START + k * STEP_NS
+            by_child = {t["child"]: t for t in entry["transforms"]}
+            assert set(by_child) == {"object"} | {d["name"] for d in drones}
+            assert all(t["parent"] == "world" and t["stamp"] == entry["log_time"] for t in entry["transforms"])
+            pos, quat = frames.pose_to_3d(wp["object_pose"])
+            np.testing.assert_allclose(by_child["object"]["translation"], pos, atol=1e-12)
+            np.testing.assert_allclose(by_child["object"]["rotation"], quat, atol=1e-12)
+            for i, d in enumerate(drones):
+                np.testing.assert_allclose(by_child[d["name"]]["translation"],
+                                           frames.point_to_3d(wp["drone_positions"][i]), atol=1e-12)
+                np.testing.assert_allclose(by_child[d["name"]]["rotation"], [0, 0, 0, 1], atol=0)
+            # a cable attachment composed through TF lands where the plan puts it (body -> world, (3.1))
+            for c in wp["contacts"]:
+                if c["type"] == "attachment" and "point" in c:
+                    a = doc["drones"][c["drone"]]["attachment"]
+                    world = rotate(quat, (a[0], 0.0, a[1])) + np.asarray(pos)
+                    np.testing.assert_allclose(world, frames.point_to_3d(c["point"]), atol=1e-9)
+        (static,) = s["tf_static"]
+        children = {t["child"]: t for t in static["transforms"]}
+        assert set(children) == {f"{d['name']}_attachment" for d in drones} | {"start", "goal"}
+        for d in drones:
+            t = children[f"{d['name']}_attachment"]
+            assert t["parent"] == "object"
+            np.testing.assert_allclose(t["translation"], frames.point_to_3d(d["attachment"]), atol=1e-12)
+        np.testing.assert_allclose(children["goal"]["translation"],
+                                   frames.point_to_3d(doc["request"]["goal"][:2]), atol=1e-12)
+        traj = s["trajectory"]
+        assert traj["joint_names"] == [d["name"] for d in drones]
+        assert [p["time_from_start"] for p in traj["points"]] == [k * STEP_NS for k in range(len(wps))]
+        for p, wp in zip(traj["points"], wps):
+            np.testing.assert_allclose(p["translations"], [frames.point_to_3d(x) for x in wp["drone_positions"]],
+                                       atol=1e-12)
+
+
+def test_each_recording_is_a_bag_folder_rosbags_reads(runs):
+    """``rosbags`` opens every recording's folder (metadata.yaml beside the .mcap) and reads every message."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for label, doc, tree, path in runs:
+        counts = expected_counts(doc)
+        meta = yaml.safe_load((path.parent / recorder.METADATA_FILE).read_text())["rosbag2_bagfile_information"]
+        assert meta["relative_file_paths"] == [path.name] and meta["message_count"] == sum(counts.values())
+        with Reader(path.parent) as bag:
+            assert bag.message_count == sum(counts.values()), label
+            assert {c.topic: c.msgcount for c in bag.connections} == counts
+            types = {c.topic: c.msgtype for c in bag.connections}
+            assert types == {t.topic: t.schema for t in messages.topics_of(doc)}
+            seen = {}
+            for connection, timestamp, raw in bag.messages():
+                msg = store.deserialize_cdr(raw, connection.msgtype)
+                seen[connection.topic] = seen.get(connection.topic, 0) + 1
+                if connection.topic == messages.TOPIC_TF:
+                    assert len(msg.transforms) == 1 + len(doc["drones"])
+                    assert msg.transforms[0].header.stamp.sec * 10**9 + msg.transforms[0].header.stamp.nanosec \
+                        == timestamp
+            assert seen == {t: c for t, c in counts.items() if c}
+            assert bag.start_time == START
+    # the tf2_msgs definition carried by the package has the type hash rosbags computes for Jazzy
+    assert interfaces.type_hash(messages.TF_MESSAGE) == store.hash_rihs01(messages.TF_MESSAGE)
+
+
+def test_waypoint_times_extra_messages_and_prefix(tmp_path):
+    """Waypoint "time" keys set the stamps; a caller's extra topic is recorded beside the run's; a prefix
+    renames the planner's topics only."""
+    doc = handmade_document()
+    for k, wp in enumerate(doc["waypoints"]):
+        wp["time"] = [0.0, 0.25, 1.5][k]
+    sim = messages.TopicInfo("/sim/load_height", messages.FLOAT64, False)
+    extra = [messages.OutMessage(sim.topic, sim.schema, START + k * 100_000_000, {"data": 0.1 * k}) for k in range(4)]
+    path = recorder.record_run(tmp_path / "bag" / "run.mcap", doc, None, start_ns=START, prefix="/robot/planner",
+                               extra=extra, extra_topics=[sim])
+    _, summary, _, decoded = _decoded(Path(path))
+    times = [t for topic, t, _ in decoded if topic == "/robot/planner/object_pose"]
+    assert times == [START, START + 250_000_000, START + 1_500_000_000]
+    assert [round(ros.data, 9) for topic, _, ros in decoded if topic == sim.topic] == [0.0, 0.1, 0.2, 0.3]
+    assert [t for _, t, _ in decoded] == sorted(t for _, t, _ in decoded)
+    topics = {c.topic for c in summary.channels.values()}
+    assert sim.topic in topics and messages.TOPIC_TF in topics
+    assert all(t.startswith("/robot/planner/") or t in ("/tf", "/tf_static", sim.topic) for t in topics)
+    bad = handmade_document()
+    bad["waypoints"][2]["time"] = 0.1
+    bad["waypoints"][1]["time"] = 0.2
+    with pytest.raises(recorder.RecorderError, match="waypoint 2 'time' 0.1"):
+        recorder.record_run(tmp_path / "bad" / "run.mcap", bad, None)
+    with pytest.raises(recorder.RecorderError, match="one of the run's own topics"):
+        recorder.record_run(tmp_path / "bad" / "run.mcap", doc, None,
+                            extra_topics=[messages.TopicInfo(messages.TOPIC_TF, messages.TF_MESSAGE, False)])
+    assert not (tmp_path / "bad").exists() or os.listdir(tmp_path / "bad") == []
 
 
 def test_recording_is_byte_stable(runs, tmp_path):
@@ -281,7 +393,7 @@ def test_recording_is_byte_stable(runs, tmp_path):
 def test_failure_mid_write_leaves_neither_file_nor_part(tmp_path, monkeypatch):
     doc, tree = handmade_document(), handmade_tree()
     target = tmp_path / "run.mcap"
-    real = recorder.cdr_encoder
+    real = interfaces.cdr_encoder
     calls = {"n": 0, "part_seen": False}
 
     def failing(schema):
@@ -295,7 +407,7 @@ def test_failure_mid_write_leaves_neither_file_nor_part(tmp_path, monkeypatch):
             return encode(msg)
         return wrapped
 
-    monkeypatch.setattr(recorder, "cdr_encoder", failing)
+    monkeypatch.setattr(interfaces, "cdr_encoder", failing)
     with pytest.raises(recorder.RecorderError, match="No space left on device"):
         recorder.record_run(str(target), doc, tree)
     assert calls["part_seen"], "the data should go to <path>.<pid>-<random>.part while writing"
@@ -316,7 +428,7 @@ def test_failure_mid_write_leaves_neither_file_nor_part(tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return wrapped
 
-    monkeypatch.setattr(recorder, "cdr_encoder", interrupted)
+    monkeypatch.setattr(interfaces, "cdr_encoder", interrupted)
     with pytest.raises(KeyboardInterrupt):
         recorder.record_run(str(target), doc, tree)
     assert os.listdir(tmp_path) == []
@@ -333,16 +445,13 @@ def test_bad_input_and_missing_definitions_raise_recorder_error(tmp_path, monkey
         recorder.record_run(str(tmp_path / "run.mcap"), handmade_document(), None, step_s=0.0)
     assert os.listdir(tmp_path) == []
 
-    caches = (recorder._msg_text, recorder.schema_text, recorder.type_hash, recorder.cdr_encoder)
-    monkeypatch.setattr(recorder, "interface_prefixes", lambda: [str(tmp_path / "nowhere")])
-    for c in caches:
-        c.cache_clear()
+    monkeypatch.setattr(interfaces, "interface_prefixes", lambda: [str(tmp_path / "nowhere")])
+    interfaces.clear_caches()
     try:
         with pytest.raises(recorder.RecorderError, match=r"visualization_msgs/msg/MarkerArray\.msg not found"):
             recorder.record_run(str(tmp_path / "run.mcap"), handmade_document(), None)
     finally:
-        for c in caches:
-            c.cache_clear()
+        interfaces.clear_caches()
     assert os.listdir(tmp_path) == []
 
 
@@ -354,9 +463,18 @@ def test_run_file_name_and_run_recorder(tmp_path):
         "20260102T030405Z_a_b_c_v2_reqx_y.mcap"
     assert re.fullmatch(r"\d{8}T\d{6}Z_s_v1_req0\.mcap", recorder.run_file_name("s", 1, 0))
     assert recorder.RunRecorder("").record(handmade_document(), None, 1) is None
-    written = recorder.RunRecorder(str(tmp_path / "runs")).record(handmade_document(), handmade_tree(), 7, when)
-    assert written == str(tmp_path / "runs" / "20261212T050509Z_square_on_surface_v1_req7.mcap")
-    assert os.listdir(tmp_path / "runs") == [os.path.basename(written)]
+    written = recorder.RunRecorder(str(tmp_path / "runs"), step_s=0.2, frame_id="map").record(
+        handmade_document(), handmade_tree(), 7, when)
+    stem = "20261212T050509Z_square_on_surface_v1_req7"
+    assert written == str(tmp_path / "runs" / stem / f"{stem}.mcap")
+    assert os.listdir(tmp_path / "runs") == [stem]   # one bag folder a request
+    assert sorted(os.listdir(tmp_path / "runs" / stem)) == [f"{stem}.mcap", "metadata.yaml"]
+    # real stamps from the request's time, the recorder's frame and waypoint period
+    _, _, _, decoded = _decoded(Path(written))
+    t0 = int(when.timestamp()) * 1_000_000_000
+    poses = [(t, ros) for topic, t, ros in decoded if topic == T(messages.OBJECT_POSE)]
+    assert [t for t, _ in poses] == [t0 + k * 200_000_000 for k in range(len(poses))]
+    assert all(ros.header.frame_id == "map" for _, ros in poses)
 
 
 # ------------------------------------------------------------------------------------ (4) live view
@@ -369,7 +487,7 @@ async def _live_session(port: int, view: LiveView, doc: Dict[str, Any], tree: Di
     from mcap_ros2._dynamic import generate_dynamic
 
     def decoder(schema: str):
-        return generate_dynamic(schema, recorder.schema_text(schema))[schema]
+        return generate_dynamic(schema, interfaces.schema_text(schema))[schema]
 
     out: Dict[str, Any] = {"channels": {}}
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL], open_timeout=5) as ws:
@@ -391,30 +509,30 @@ async def _live_session(port: int, view: LiveView, doc: Dict[str, Any], tree: Di
                     return msg
             raise AssertionError(f"timed out waiting for {what}")
 
-        base = {t.topic for t in recorder.topics_of(None)}
+        base = {t.topic for t in messages.topics_of(None)}
         await until(lambda _: base <= set(out["channels"]), "the base channels")
         # the tree published before the client connected arrives on subscription (latched)
-        sub = {"op": "subscribe", "subscriptions": [{"id": 1, "channelId": out["channels"][recorder.TOPIC_TREE]["id"]}]}
+        sub = {"op": "subscribe", "subscriptions": [{"id": 1, "channelId": out["channels"][T(messages.TREE_MARKERS)]["id"]}]}
         await ws.send(json.dumps(sub))
         raw = await until(lambda m: isinstance(m, bytes) and m[0] == 1 and struct.unpack_from("<I", m, 1)[0] == 1,
-                          "a /plan/tree message")
-        out["tree"] = decoder(recorder.MARKER_ARRAY)(raw[13:])
+                          "a tree_markers message")
+        out["tree"] = decoder(messages.MARKER_ARRAY)(raw[13:])
         # a plan: its drone channels are advertised, the status and the poses arrive
         view.publish_plan(doc, tree)
-        every = {t.topic for t in recorder.topics_of(doc)}
+        every = {t.topic for t in messages.topics_of(doc)}
         await until(lambda _: every <= set(out["channels"]), "the drone channels")
         sub = {"op": "subscribe", "subscriptions": [
-            {"id": 2, "channelId": out["channels"][recorder.TOPIC_STATUS]["id"]},
-            {"id": 3, "channelId": out["channels"][recorder.TOPIC_OBJECT_POSE]["id"]}]}
+            {"id": 2, "channelId": out["channels"][T(messages.STATUS)]["id"]},
+            {"id": 3, "channelId": out["channels"][T(messages.OBJECT_POSE)]["id"]}]}
         await ws.send(json.dumps(sub))
         raw = await until(lambda m: isinstance(m, bytes) and m[0] == 1 and struct.unpack_from("<I", m, 1)[0] == 2,
-                          "a /plan/status message")
-        out["status"] = decoder(recorder.DIAGNOSTIC_STATUS)(raw[13:])
+                          "a status message")
+        out["status"] = decoder(messages.DIAGNOSTIC_STATUS)(raw[13:])
         poses = []
         while len(poses) < len(doc["waypoints"]):
             raw = await until(lambda m: isinstance(m, bytes) and m[0] == 1 and struct.unpack_from("<I", m, 1)[0] == 3,
-                              "/plan/object_pose messages")
-            poses.append(decoder(recorder.POSE_STAMPED)(raw[13:]))
+                              "object_pose messages")
+            poses.append(decoder(messages.POSE_STAMPED)(raw[13:]))
         out["poses"] = poses
     return out
 
@@ -432,12 +550,12 @@ def test_live_view_advertises_and_streams_the_topics():
         view.close()
     assert session["subprotocol"] == SUBPROTOCOL
     assert session["server_info"]["op"] == "serverInfo" and session["server_info"]["name"] == "uav_manip_planner"
-    for t in recorder.topics_of(doc):
+    for t in messages.topics_of(doc):
         c = session["channels"][t.topic]
         assert (c["encoding"], c["schemaEncoding"], c["schemaName"]) == ("cdr", "ros2msg", t.schema)
-        assert c["schema"] == recorder.schema_text(t.schema)
+        assert c["schema"] == interfaces.schema_text(t.schema)
     edges = next(m for m in session["tree"].markers if m.ns == "tree/edges")
-    assert edges.type == recorder.LINE_LIST and len(edges.points) == 2 * (len(tree["nodes"]) - 1)
+    assert edges.type == messages.LINE_LIST and len(edges.points) == 2 * (len(tree["nodes"]) - 1)
     assert session["status"].message == doc["reason"] and session["status"].level == 0
     seen = {(round(p.pose.position.x, 9), round(p.pose.position.z, 9)) for p in session["poses"]}
     assert seen <= {(round(wp["object_pose"][0], 9), round(wp["object_pose"][1], 9)) for wp in doc["waypoints"]}
@@ -479,11 +597,11 @@ def test_foxglove_layout_matches_the_log(runs):
     # every 3D topic and every plotted field exists in a recorded log
     label, doc, tree, path = runs[0]
     three = dict(doc, drones=[dict(doc["drones"][0], name=f"drone_{i}") for i in range(3)])
-    recorded = {t.topic for t in recorder.topics_of(three)}
+    recorded = {t.topic for t in messages.topics_of(three)}
     assert set(three_d["topics"]) <= recorded
     assert all(three_d["topics"][t]["visible"] for t in three_d["topics"])
-    _, _, _, messages = _decoded(path)
-    last = {topic: ros for topic, _, ros in messages}
+    _, _, _, decoded = _decoded(path)
+    last = {topic: ros for topic, _, ros in decoded}
     plot = panels[next(i for i in ids if i.startswith("Plot!"))]
     plotted = set()
     for series in plot["paths"]:
@@ -494,6 +612,6 @@ def test_foxglove_layout_matches_the_log(runs):
             for field in series["value"][len(topic) + 1:].split("."):
                 value = getattr(value, field)
             assert isinstance(value, float)
-    assert {"/plan/drone_0/thrust", "/plan/drone_0/thrust_norm", "/plan/drone_1/thrust"} <= plotted
+    assert {D("drone_0", "thrust"), D("drone_0", "thrust_norm"), D("drone_1", "thrust")} <= plotted
     raw = panels[next(i for i in ids if i.startswith("RawMessages!"))]
-    assert raw["topicPath"] == recorder.TOPIC_STATUS
+    assert raw["topicPath"] == T(messages.STATUS)

@@ -339,7 +339,8 @@ def _read_back(path: FsPath) -> int:
 
 def test_kill_9_of_a_recording_node_leaves_only_readable_logs(ros_env, client, tmp_path):
     """A node with record_dir planning back-to-back requests, killed with SIGKILL at random moments:
-    every .mcap reads back; .part files of a killed node are removed by the next node."""
+    every .mcap reads back; .part files of a killed node (and its empty bag folders) are removed by the next
+    node."""
     rec = tmp_path / "rec"
     rng = random.Random(7)
     sc = api.load_scenario(SCENARIO, VARIANT)
@@ -354,7 +355,8 @@ def test_kill_9_of_a_recording_node_leaves_only_readable_logs(ros_env, client, t
         try:
             cli = deep_client(client, f"/rec_planner{i}/plan")
             assert cli.wait_for_service(timeout_sec=20.0)
-            assert not list(rec.glob("*.part")), "stale .part files survived a node start"
+            assert not list(rec.glob("**/*.part")), "stale .part files survived a node start"
+            assert all(any(d.iterdir()) for d in rec.iterdir() if d.is_dir()), "an empty bag folder survived"
             futures = [cli.call_async(request(sc.start, sc.goal - np.array([0.05 * k, 0.0, 0.0])))
                        for k in range(5)]
             if i == KILLS:  # the last node: left to finish
@@ -367,13 +369,13 @@ def test_kill_9_of_a_recording_node_leaves_only_readable_logs(ros_env, client, t
                 f.cancel()
         finally:
             node.stop()
-        stale_seen += len(list(rec.glob("*.part")))
-        for f in rec.glob("*.mcap"):
+        stale_seen += len(list(rec.glob("**/*.part")))
+        for f in rec.glob("*/*.mcap"):   # one bag folder a request
             assert _read_back(f) > 0, f
-        files_seen = len(list(rec.glob("*.mcap")))
-    logs = list(rec.glob("*.mcap"))
+        files_seen = len(list(rec.glob("*/*.mcap")))
+    logs = list(rec.glob("*/*.mcap"))
     assert logs and all(_read_back(f) > 0 for f in logs)
-    assert not list(rec.glob("*.part"))
+    assert not list(rec.glob("**/*.part"))
     print(f"kill -9 of a recording node: {KILLS} kills, {len(logs)} logs all readable "
           f"({files_seen} before the last run), {stale_seen} .part files left by kills, all removed")
 

@@ -123,41 +123,73 @@ def test_polygon_round_trip_and_body_to_world():
     np.testing.assert_allclose(w, [[1.0, 3.0], [0.0, 2.0]], atol=1e-12)
 
 
-def test_markers():
+def test_markers_from_the_shared_builder():
+    """The nodes' markers are messages.py's dicts as rclpy messages: same namespaces, colours, points."""
+    from uav_manip_planner import messages
+    from uav_manip_planner.ros.topics import from_dict
+
     shapes = [SimpleNamespace(name="ground", friction=0.5, vertices=np.array([[-2, -1], [2, -1], [2, 0], [-2, 0.0]])),
               SimpleNamespace(name="ice", friction=0.05, vertices=np.array([[3, 0], [4, 0], [4, 1.0]]))]
-    arr = cv.environment_markers(shapes, "world", 7)
+    arr = from_dict(messages.MARKER_ARRAY, messages.environment_markers(shapes, "map", 7))
     assert arr.markers[0].action == Marker.DELETEALL
     labels = [m.text for m in arr.markers if m.type == Marker.TEXT_VIEW_FACING]
-    assert labels == ["ground mu=0.5", "ice mu=0.05"]
+    assert labels == ["ground mu=0.50", "ice mu=0.05"]
     fills = [m for m in arr.markers if m.type == Marker.TRIANGLE_LIST]
     assert len(fills[0].points) == 6 and len(fills[1].points) == 3
     assert (fills[0].color.r, fills[0].color.b) != (fills[1].color.r, fills[1].color.b)
-    assert all(m.header.frame_id == "world" for m in arr.markers)
+    assert all(m.header.frame_id == "map" and m.header.stamp.nanosec == 7 for m in arr.markers)
     assert all(p.y == 0.0 for m in arr.markers for p in m.points)
 
     square = [[[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]]
-    doc = {"request": {"start": [0, 0.1, 0], "goal": [1, 0.1, 0]},
-           "object": {"polygons": square},
+    doc = {"object": {"polygons": square},
            "drones": [{"name": "drone_0", "attachment": [0.0, 0.1], "cable_length": 1.0}],
-           "waypoints": [{"object_pose": [0.1 * k, 0.1, 0.0], "drone_positions": [[0.1 * k, 1.1]],
-                          "contacts": [{"type": "environment", "point": [0.1 * k, 0.0], "force": [0, 5.0]}]}
+           "waypoints": [{"object_pose": [0.1 * k, 0.1, 0.0], "drone_positions": [[0.1 * k, 1.1]]}
                          for k in range(11)]}
-    pm = cv.plan_markers(doc, "world", 0, 0.1)
-    ns = {m.ns for m in pm.markers}
-    assert {"object_path", "object", "object_start", "object_goal", "drone_path", "drones", "cables",
-            "contact_forces"} <= ns
-    cables = next(m for m in pm.markers if m.ns == "cables")
-    assert len(cables.points) == 2 * 11
-    assert (cables.points[0].x, cables.points[0].z, cables.points[1].z) == (0.0, pytest.approx(0.2), 1.1)
-    assert len(cv.plan_markers({}, "world").markers) == 1
+    pm = from_dict(messages.MARKER_ARRAY, messages.plan_markers(doc, "world", 0))
+    assert {m.ns for m in pm.markers} == {"", "plan/object_track", "plan/object", "plan/drone_track",
+                                          "plan/drone_label"}
+    track = next(m for m in pm.markers if m.ns == "plan/drone_track")
+    assert [(p.x, p.z) for p in track.points] == [pytest.approx((0.1 * k, 1.1)) for k in range(11)]
+    outline = next(m for m in pm.markers if m.ns == "plan/object")
+    assert len(outline.points) == 2 * 4 * 11   # four edges of the square at every waypoint
+    assert len(from_dict(messages.MARKER_ARRAY, messages.plan_markers({}, "world", 0)).markers) == 1
 
     tree = {"nodes": [{"id": 0, "pose": [0, 0, 0], "parent": None}, {"id": 1, "pose": [1, 0, 0], "parent": 0},
                       {"id": 2, "pose": [1, 1, 0], "parent": 1}], "path": [0, 1, 2]}
-    tm = cv.tree_markers(tree, "world")
-    edges = next(m for m in tm.markers if m.ns == "tree_edges")
+    tm = from_dict(messages.MARKER_ARRAY, messages.tree_markers(tree, "world", 0))
+    edges = next(m for m in tm.markers if m.ns == "tree/edges")
     assert len(edges.points) == 4
-    assert len(next(m for m in tm.markers if m.ns == "tree_nodes").points) == 3
+    assert len(next(m for m in tm.markers if m.ns == "tree/nodes").points) == 3
+
+
+def test_every_plan_message_converts_to_rclpy():
+    """Each message of a run turns into its rclpy type with the same content (the trajectory too)."""
+    import sys
+    from pathlib import Path
+
+    from uav_manip_planner import messages
+    from uav_manip_planner.ros.topics import importable, to_ros
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from recorder_fixtures import handmade_document
+
+    doc = handmade_document()
+    msgs = messages.plan_messages(doc, None, step_s=0.2, frame_id="map", start_ns=5 * 10**9)
+    converted = [(m, to_ros(m)) for m in msgs if importable(m.schema)]
+    assert {m.schema for m, _ in converted} >= {messages.PATH, messages.MULTI_DOF_TRAJECTORY, messages.MARKER_ARRAY}
+    for m, ros in converted:
+        assert type(ros).__name__ == m.schema.split("/")[-1]
+    traj = next(ros for m, ros in converted if m.schema == messages.MULTI_DOF_TRAJECTORY)
+    assert list(traj.joint_names) == [d["name"] for d in doc["drones"]]
+    assert [p.time_from_start.nanosec + p.time_from_start.sec * 10**9 for p in traj.points] == \
+        [k * 200_000_000 for k in range(len(doc["waypoints"]))]
+    for p, wp in zip(traj.points, doc["waypoints"]):
+        got = [(t.translation.x, t.translation.y, t.translation.z) for t in p.transforms]
+        assert got == [pytest.approx(frames.point_to_3d(x)) for x in wp["drone_positions"]]
+    path = next(ros for m, ros in converted if m.topic == messages.topic(messages.OBJECT_PATH))
+    np.testing.assert_allclose(cv.path_from_msg(path, "map")[:, :2], [wp["object_pose"][:2] for wp in doc["waypoints"]],
+                               atol=1e-12)
+    assert cv.path_stamps_from_msg(path) == [5 * 10**9 + k * 200_000_000 for k in range(len(doc["waypoints"]))]
 
 
 def test_names_and_parameter_checks():

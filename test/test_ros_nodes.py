@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import random
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path as FsPath
 
@@ -241,9 +239,9 @@ def test_late_subscribers_get_latched_topics(planned, publisher, client, scenari
     (dpath,) = client.collect(Path, f"{NODE}/drone_0/path")
     assert len(dpath.poses) == len(path.poses)
     (pm,) = client.collect(MarkerArray, f"{NODE}/plan_markers")
-    assert {"object_path", "drone_path", "cables"} <= {m.ns for m in pm.markers}
+    assert {"plan/object_track", "plan/object", "plan/drone_track"} <= {m.ns for m in pm.markers}
     (tm,) = client.collect(MarkerArray, f"{NODE}/tree_markers")
-    nodes = next(m for m in tm.markers if m.ns == "tree_nodes")
+    nodes = next(m for m in tm.markers if m.ns == "tree/nodes")
     assert len(nodes.points) == planned["ref"].document["stats"]["tree_nodes"]
     st = client.collect(DiagnosticStatus, f"{NODE}/status", n=4, timeout=3.0)
     assert st and st[-1].name == "uav_manip_planner: plan"
@@ -255,15 +253,15 @@ def test_late_subscribers_get_latched_topics(planned, publisher, client, scenari
         np.testing.assert_allclose(cv.polygon_from_msg(poly), shape.vertices, atol=1e-6)
     (env,) = client.collect(MarkerArray, f"{PUB}/environment_markers")
     labels = {m.text for m in env.markers if m.text}
-    assert {f"{s.name} mu={s.friction:.3g}" for s in scenario.environment} <= labels
+    assert {f"{s.name} mu={s.friction:.2f}" for s in scenario.environment} <= labels
     (start,) = client.collect(PoseStamped, f"{PUB}/start")
     (goal,) = client.collect(PoseStamped, f"{PUB}/goal")
     np.testing.assert_allclose(cv.pose_stamped_from_msg(start, "world"), scenario.start, atol=1e-12)
     np.testing.assert_allclose(cv.pose_stamped_from_msg(goal, "world"), scenario.goal, atol=1e-12)
     (om,) = client.collect(MarkerArray, f"{PUB}/object_markers")
-    assert {"object_start", "object_goal"} <= {m.ns for m in om.markers}
+    assert {"start", "goal"} <= {m.ns for m in om.markers}
     (dm,) = client.collect(MarkerArray, f"{PUB}/drone_markers")
-    assert any(m.ns == "drones" and len(m.points) == len(scenario.drones) for m in dm.markers)
+    assert len([m for m in dm.markers if m.ns == "drones"]) == len(scenario.drones)
 
 
 def _bad_requests(scenario, n=200, seed=7):
@@ -391,7 +389,7 @@ def test_parameters_validated(planner, publisher, client):
 
 
 def test_record_dir_writes_one_file_per_request(planner, client, scenario, tmp_path):
-    """With record_dir set, every planned request leaves one MCAP file (cached answers add none)."""
+    """With record_dir set, every planned request leaves one bag folder (cached answers add none)."""
     pytest.importorskip("uav_manip_planner.recorder")
     rec = tmp_path / "runs"
     (res,) = client.set_params({"record_dir": str(rec)})
@@ -401,11 +399,12 @@ def test_record_dir_writes_one_file_per_request(planner, client, scenario, tmp_p
         for g in goals:
             assert len(client.plan("plan", scenario.start, g).poses) > 0
         assert len(client.plan("drone_0/plan", scenario.start, goals[0]).poses) > 0  # cached: no new file
-        files = sorted(rec.glob("*.mcap"))
+        files = sorted(rec.glob("*/*.mcap"))
         assert len(files) == len(goals), files
         for f in files:
             assert f.read_bytes()[:8] == b"\x89MCAP0\r\n"
-            assert SCENARIO in f.name
+            assert SCENARIO in f.name and f.parent.name == f.stem
+            assert sorted(p.name for p in f.parent.iterdir()) == [f.name, "metadata.yaml"]
     finally:
         client.set_params({"record_dir": ""})
 
@@ -575,11 +574,12 @@ def test_two_drone_paths_follow_the_document(ros_env, monkeypatch):
     n = 6
     poses = [[0.5 + 0.1 * k, 0.5, 0.0] for k in range(n)]
     drones = [[[0.5 + 0.1 * k - 0.4, 1.3], [0.5 + 0.1 * k + 0.4, 1.3 + 0.01 * k]] for k in range(n)]
-    doc = {"request": {"start": poses[0], "goal": poses[-1]}, "object": {"polygons": [p.tolist() for p in
-                                                                                     sc.obj.polygons]},
+    doc = {"format": "uav_manip_planner/plan", "request": {"start": poses[0], "goal": poses[-1]},
+           "object": {"polygons": [p.tolist() for p in sc.obj.polygons]},
            "drones": [{"name": d.name, "attachment": d.attachment.tolist()} for d in sc.drones],
            "stats": {"planning_time_s": 0.01, "tree_nodes": n},
-           "waypoints": [{"object_pose": q, "drone_positions": dp, "contacts": []} for q, dp in zip(poses, drones)]}
+           "waypoints": [{"object_pose": q, "drone_positions": dp, "thrusts": [[0.0, 9.81]] * 2, "contacts": []}
+                         for q, dp in zip(poses, drones)]}
     calls = []
 
     def fake_plan(scenario, variant, **kwargs):

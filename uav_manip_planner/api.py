@@ -129,7 +129,7 @@ def path_metrics(waypoints: List[dict], scenario: Scenario) -> dict:
 
 
 #: The files of one run in an output folder, in the order they are written.
-OUTPUT_FILES = ("plan.json", "tree.json", "summary.txt", "plan.png", "run.mcap")
+OUTPUT_FILES = ("plan.json", "tree.json", "summary.txt", "plan.png", "run.mcap", "metadata.yaml")
 #: Present in an output folder while a run writes it, and after a run that could not write every file.
 INCOMPLETE_MARKER = "INCOMPLETE"
 
@@ -147,6 +147,9 @@ def write_outputs(result: PlanResult, out_dir: str, record: bool = True, png: bo
     after the others are written, ``INCOMPLETE`` then lists it) but never
     loses the plan. An unusable folder raises ValueError before anything is
     written (``files.check_writable_dir``).
+
+    With run.mcap comes its rosbag2 metadata.yaml, so out_dir is a bag folder
+    (``ros2 bag play out_dir``).
     """
     from . import files
     out_dir = files.check_writable_dir(out_dir, "output folder")
@@ -181,7 +184,7 @@ def write_outputs(result: PlanResult, out_dir: str, record: bool = True, png: bo
             from . import recorder
             path = os.path.join(out_dir, "run.mcap")
             recorder.record_run(path, result.document, result.tree)
-            written.append(path)
+            written += [path, os.path.join(out_dir, recorder.METADATA_FILE)]
         except Exception as e:  # noqa: BLE001
             errors.append(f"run.mcap: {e}")
     if errors:

@@ -2,8 +2,8 @@
 
 ``LiveView`` starts a Foxglove SDK WebSocket server on 127.0.0.1 and
 advertises the same topics, ROS 2 types, ros2msg schemas and CDR messages as
-the MCAP log (``recorder.py`` builds every message; this module only sends
-them). Open it in Foxglove with *Open connection -> Foxglove WebSocket ->
+the MCAP log and the planner node (``messages.py`` builds every message;
+this module only sends them). Open it in Foxglove with *Open connection -> Foxglove WebSocket ->
 ws://127.0.0.1:PORT* (the SDK server speaks the ``foxglove.sdk.v1``
 subprotocol of the current Foxglove app).
 
@@ -27,8 +27,8 @@ import threading
 import time
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
-from . import recorder
-from .recorder import OutMessage, TopicInfo
+from . import interfaces, messages, recorder
+from .messages import OutMessage, TopicInfo
 
 
 def _now_ns() -> int:
@@ -64,9 +64,9 @@ class LiveView:
     call ``close()``; the server then stops and frees the port.
     """
 
-    def __init__(self, port: int = 8765, host: str = "127.0.0.1", *, frame_id: str = recorder.DEFAULT_FRAME_ID,
+    def __init__(self, port: int = 8765, host: str = "127.0.0.1", *, frame_id: str = messages.DEFAULT_FRAME_ID,
                  step_s: float = 0.5, loop: bool = True, min_interval_s: float = 0.25,
-                 name: str = "uav_manip_planner") -> None:
+                 name: str = "uav_manip_planner", prefix: str = messages.DEFAULT_PREFIX) -> None:
         import foxglove
 
         if not step_s > 0.0:
@@ -75,6 +75,9 @@ class LiveView:
         self.step_s = float(step_s)
         self.loop = bool(loop)
         self.min_interval_s = float(min_interval_s)
+        self.prefix = prefix
+        self._tree_topic = messages.topic(messages.TREE_MARKERS, prefix)
+        self._status_topic = messages.topic(messages.STATUS, prefix)
         self._foxglove = foxglove
         self._host = host
         self._lock = threading.Lock()
@@ -91,7 +94,7 @@ class LiveView:
         self._plan_version = 0
         self._closed = False
         self._context = foxglove.Context()
-        for t in recorder.topics_of(None):
+        for t in messages.topics_of(None, prefix):
             self._ensure_channel(t)
         check_port(port, host)
         try:
@@ -117,11 +120,11 @@ class LiveView:
     def publish_environment(self, environment: Sequence[Any], object_polygons: Optional[Sequence[Any]] = None,
                             start: Optional[Sequence[float]] = None, goal: Optional[Sequence[float]] = None,
                             goal_radius: Optional[float] = None) -> None:
-        """Send /scenario/environment (document dicts or scenario.EnvironmentShape objects)."""
+        """Send the environment markers (document dicts or scenario.EnvironmentShape objects)."""
         t = _now_ns()
-        msg = recorder.environment_markers(environment, self.frame_id, t, object_polygons=object_polygons,
+        msg = messages.environment_markers(environment, self.frame_id, t, object_polygons=object_polygons,
                                            start=_tolist(start), goal=_tolist(goal), goal_radius=goal_radius)
-        self._send(OutMessage(recorder.TOPIC_ENVIRONMENT, recorder.MARKER_ARRAY, t, msg))
+        self._send(OutMessage(messages.topic(messages.ENVIRONMENT, self.prefix), messages.MARKER_ARRAY, t, msg))
 
     def publish_scenario(self, scenario: Any) -> None:
         """Send the environment, start and goal of a ``scenario.Scenario``."""
@@ -130,7 +133,7 @@ class LiveView:
                                  goal_radius=getattr(scenario, "goal_radius", None))
 
     def publish_tree(self, tree: Optional[Dict[str, Any]], force: bool = False) -> None:
-        """Queue /plan/tree for a tree JSON (docs/api.md); sent at most every ``min_interval_s``.
+        """Queue the tree markers of a tree JSON (docs/api.md); sent at most every ``min_interval_s``.
 
         Non-blocking: the message is built and sent by the view's thread, so
         the tree's node list is copied here. ``force`` sends it now.
@@ -146,9 +149,9 @@ class LiveView:
         self._wake.set()
 
     def publish_progress(self, nodes: int, sampled: int, min_goal_distance: float) -> None:
-        """Queue a /plan/status "planning" line (level OK) with the planner's progress numbers."""
+        """Queue a status "planning" line (level OK) with the planner's progress numbers."""
         t = _now_ns()
-        status = {"level": recorder.DIAG_OK, "name": "uav_manip_planner/plan",
+        status = {"level": messages.DIAG_OK, "name": "uav_manip_planner: plan",
                   "message": f"planning: {int(nodes)} nodes, {int(sampled)} sampled, "
                              f"min goal distance {float(min_goal_distance):.3f}",
                   "hardware_id": "", "values": [
@@ -156,25 +159,24 @@ class LiveView:
                       {"key": "sampled_nodes", "value": str(int(sampled))},
                       {"key": "min_goal_distance", "value": repr(float(min_goal_distance))}]}
         with self._lock:
-            self._pending[recorder.TOPIC_STATUS] = OutMessage(recorder.TOPIC_STATUS, recorder.DIAGNOSTIC_STATUS,
-                                                              t, status)
+            self._pending[self._status_topic] = OutMessage(self._status_topic, messages.DIAGNOSTIC_STATUS, t, status)
         self._wake.set()
 
     def publish_plan(self, document: Dict[str, Any], tree: Optional[Dict[str, Any]] = None) -> None:
         """Show a finished plan: latched topics now, then the waypoints played back (looping).
 
-        Raises recorder.RecorderError on a malformed document (nothing is sent then).
+        Raises messages.MessageError on a malformed document (nothing is sent then).
         """
-        recorder.plan_messages(document, tree, step_s=self.step_s, frame_id=self.frame_id,
-                               start_ns=_now_ns())  # validates before anything changes
-        for t in recorder.topics_of(document):
+        messages.plan_messages(document, tree, step_s=self.step_s, frame_id=self.frame_id,
+                               start_ns=_now_ns(), prefix=self.prefix)  # validates before anything changes
+        for t in messages.topics_of(document, self.prefix):
             self._ensure_channel(t)
         with self._lock:
             self._plan = document
             self._plan_tree = tree
             self._plan_version += 1
             self._has_pending_tree = False
-            self._pending.pop(recorder.TOPIC_STATUS, None)
+            self._pending.pop(self._status_topic, None)
         self._wake.set()
 
     def progress_hook(self, tree_fn: Optional[Callable[[], Optional[Dict[str, Any]]]] = None
@@ -247,28 +249,28 @@ class LiveView:
                 return
             foxglove = self._foxglove
             schema = foxglove.Schema(name=t.schema, encoding="ros2msg",
-                                     data=recorder.schema_text(t.schema).encode("utf-8"))
+                                     data=interfaces.schema_text(t.schema).encode("utf-8"))
             self._channels[t.topic] = foxglove.Channel(
                 t.topic, schema=schema, message_encoding="cdr", context=self._context,
                 metadata={"offered_qos_profiles": recorder.offered_qos_yaml(t.latched)})
             self._topics[t.topic] = t
 
     def _send(self, m: OutMessage) -> None:
-        data = recorder.cdr_encoder(m.schema)(m.message)
+        data = interfaces.cdr_encoder(m.schema)(m.message)
         with self._lock:
             channel = self._channels.get(m.topic)
             info = self._topics.get(m.topic)
             if info is not None and info.latched:
                 self._latched[m.topic] = m
         if channel is None:
-            raise recorder.RecorderError(f"live view: no channel for {m.topic}")
+            raise messages.MessageError(f"live view: no channel for {m.topic}")
         channel.log(data, log_time=m.time_ns)
 
     def _send_tree(self, tree: Optional[Dict[str, Any]]) -> None:
         t = _now_ns()
-        for m in recorder.tree_messages(tree, self.frame_id, t):
+        for m in messages.tree_messages(tree, self.frame_id, t, self.prefix):
             self._send(m)
-        self._last_sent[recorder.TOPIC_TREE] = time.monotonic()
+        self._last_sent[self._tree_topic] = time.monotonic()
 
     def _request_latched(self) -> None:
         with self._lock:
@@ -279,16 +281,16 @@ class LiveView:
         """Send the queued tree and status if their interval has passed."""
         now = time.monotonic()
         with self._lock:
-            since_tree = now - self._last_sent.get(recorder.TOPIC_TREE, -1e9)
+            since_tree = now - self._last_sent.get(self._tree_topic, -1e9)
             tree_due = self._has_pending_tree and since_tree >= self.min_interval_s
             tree = self._pending_tree if tree_due else None
             if tree_due:
                 self._has_pending_tree = False
-            status = self._pending.get(recorder.TOPIC_STATUS)
-            since_status = now - self._last_sent.get(recorder.TOPIC_STATUS, -1e9)
+            status = self._pending.get(self._status_topic)
+            since_status = now - self._last_sent.get(self._status_topic, -1e9)
             status_due = status is not None and since_status >= self.min_interval_s
             if status_due:
-                self._pending.pop(recorder.TOPIC_STATUS, None)
+                self._pending.pop(self._status_topic, None)
             resend = self._resend_latched
             self._resend_latched = False
             latched = list(self._latched.values()) if resend else []
@@ -296,7 +298,7 @@ class LiveView:
             self._send_tree(tree)
         if status_due:
             self._send(status)
-            self._last_sent[recorder.TOPIC_STATUS] = now
+            self._last_sent[self._status_topic] = now
         t = _now_ns()
         for m in latched:
             self._send(_restamped(m, t, self.frame_id))
@@ -311,8 +313,8 @@ class LiveView:
                     document, tree, current = self._plan, self._plan_tree, self._plan_version
                 if document is not None and (current != version or (not queue and self.loop)):
                     version = current
-                    queue = recorder.plan_messages(document, tree, step_s=self.step_s,
-                                                   frame_id=self.frame_id, start_ns=_now_ns())
+                    queue = messages.plan_messages(document, tree, step_s=self.step_s, frame_id=self.frame_id,
+                                                   start_ns=_now_ns(), prefix=self.prefix)
                 self._flush_pending()
                 while queue and queue[0].time_ns <= _now_ns():
                     self._send(queue.pop(0))
@@ -359,7 +361,7 @@ def _tolist(x: Any) -> Optional[List[float]]:
 
 def _restamped(m: OutMessage, time_ns: int, frame_id: str) -> OutMessage:
     """A latched message with its header (and marker header) stamps moved to ``time_ns``."""
-    msg = _restamp(m.message, recorder.stamp(time_ns))
+    msg = _restamp(m.message, messages.stamp(time_ns))
     return OutMessage(m.topic, m.schema, time_ns, msg)
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env node
 // Reads an MCAP file the way Foxglove does and prints a JSON summary to stdout.
 //
-//   node decode_mcap.mjs RUN.mcap
+//   node decode_mcap.mjs RUN.mcap [PREFIX]   (PREFIX: the planner's topic prefix, /uav_manip_planner)
 //
 // - @mcap/core's indexed reader (summary, chunk indexes, zstd chunks via fzstd);
 // - every channel's schema parsed with @foxglove/rosmsg `parse(text, {ros2: true})`;
@@ -35,6 +35,7 @@ function stampNs(stamp) {
 
 async function main() {
   const path = process.argv[2];
+  const prefix = process.argv[3] || "/uav_manip_planner";
   if (!path) {
     fail("usage: node decode_mcap.mjs FILE.mcap");
   }
@@ -80,6 +81,9 @@ async function main() {
       status: null,
       environment_texts: [],
       state_marker_types: [],
+      tf: [],
+      tf_static: [],
+      trajectory: null,
     };
 
     const readers = new Map();
@@ -149,23 +153,43 @@ async function main() {
         const same = stampNs(decoded.header.stamp) === logTime;
         topic.header_stamps_equal_log_times = (topic.header_stamps_equal_log_times ?? true) && same;
       }
-      if (channel.topic === "/plan/object_path") {
+      if (channel.topic === `${prefix}/object_path`) {
         summary.object_path = decoded.poses.map((p) => ({
           stamp: stampNs(p.header.stamp),
           frame_id: p.header.frame_id,
           position: [p.pose.position.x, p.pose.position.y, p.pose.position.z],
           orientation: [p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w],
         }));
-      } else if (channel.topic === "/plan/object_pose") {
+      } else if (channel.topic === `${prefix}/object_pose`) {
         const p = decoded.pose;
         summary.object_poses.push([p.position.x, p.position.y, p.position.z,
           p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w]);
-      } else if (channel.topic === "/plan/status") {
+      } else if (channel.topic === `${prefix}/status`) {
         summary.status = decoded;
-      } else if (channel.topic === "/scenario/environment") {
+      } else if (channel.topic === `${prefix}/environment_markers`) {
         summary.environment_texts = decoded.markers.filter((m) => m.type === 9).map((m) => m.text);
-      } else if (channel.topic === "/plan/state") {
+      } else if (channel.topic === `${prefix}/state_markers`) {
         summary.state_marker_types.push(decoded.markers.map((m) => m.type));
+      } else if (channel.topic === "/tf" || channel.topic === "/tf_static") {
+        (channel.topic === "/tf" ? summary.tf : summary.tf_static).push({
+          log_time: logTime,
+          transforms: decoded.transforms.map((t) => ({
+            stamp: stampNs(t.header.stamp),
+            parent: t.header.frame_id,
+            child: t.child_frame_id,
+            translation: [t.transform.translation.x, t.transform.translation.y, t.transform.translation.z],
+            rotation: [t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+              t.transform.rotation.w],
+          })),
+        });
+      } else if (channel.topic === `${prefix}/drone_trajectory`) {
+        summary.trajectory = {
+          joint_names: decoded.joint_names,
+          points: decoded.points.map((p) => ({
+            time_from_start: stampNs(p.time_from_start),
+            translations: p.transforms.map((t) => [t.translation.x, t.translation.y, t.translation.z]),
+          })),
+        };
       }
     }
     if (summary.statistics_message_count !== null && summary.statistics_message_count !== summary.message_count) {

@@ -52,7 +52,6 @@ def check_request_frame(field: str, frame_id: str) -> None:
 
 
 _FRAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_/]*$")
-_TOKEN_BAD = re.compile(r"[^A-Za-z0-9_]")
 
 
 def api():
@@ -63,21 +62,14 @@ def api():
 
 def topic_token(name: str) -> str:
     """A scenario name (drone, shape) -> a valid ROS name token: other characters become '_'."""
-    tok = _TOKEN_BAD.sub("_", str(name)) or "_"
-    if tok[0].isdigit():
-        tok = "_" + tok
-    return tok
+    from ..messages import name_token
+    return name_token(name)
 
 
 def unique_tokens(names) -> List[str]:
     """Names -> distinct ROS name tokens (:func:`topic_token`; a repeated token gets '_' appended)."""
-    out: List[str] = []
-    for name in names:
-        tok = topic_token(name)
-        while tok in out:
-            tok += "_"
-        out.append(tok)
-    return out
+    from ..messages import drone_tokens
+    return drone_tokens(list(names))
 
 
 def variant_str(value: Any) -> str:

@@ -12,10 +12,12 @@ Interface (``~`` is the node's name, ``/uav_manip_planner`` by default):
   result is cached by request content (request poses, goal radius and every
   parameter that changes the answer), so ``~/plan`` and ``~/<drone>/plan``
   with the same request give waypoint k of one plan at the same stamp.
-- topics, transient local: ``~/object_path`` and ``~/<drone>/path``
-  (``nav_msgs/Path``), ``~/plan_markers`` and ``~/tree_markers``
-  (``visualization_msgs/MarkerArray``), ``~/status``
-  (``diagnostic_msgs/DiagnosticStatus``, keeps the last 10).
+- topics: those of :mod:`uav_manip_planner.messages` with the node's name as
+  prefix (paths, drone trajectory, markers, ``/tf`` and ``/tf_static``,
+  published by :class:`.topics.PlanTopics`: the latched ones at once, the
+  per-waypoint ones played at their stamps), the same messages its MCAP
+  logs record; ``~/status`` (``diagnostic_msgs/DiagnosticStatus``, keeps the
+  last 10).
 
 Threading: planning runs in one worker thread (:mod:`.jobs`); the plan
 services are coroutines: a request is checked at once and then awaits its
@@ -34,7 +36,6 @@ with ``api.plan``; :mod:`.conversions` turns the plan document into messages.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import threading
 import time
@@ -51,9 +52,10 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future
-from visualization_msgs.msg import MarkerArray
 
+from .. import messages
 from . import common, conversions as cv, jobs
+from .topics import PlanTopics, to_ros
 
 NODE_NAME = "uav_manip_planner"
 STATUS_NAME = "uav_manip_planner: plan"
@@ -121,7 +123,6 @@ class PlannerNode(Node):
         self._pending: Optional[Tuple[Settings, Any]] = None
         self._cb = ReentrantCallbackGroup()
         self._drone_services: Dict[str, Any] = {}
-        self._drone_publishers: Dict[str, Any] = {}
         self._drone_tokens: List[str] = []
         self._last_progress: Dict[int, float] = {}   # request id -> time of its last progress status
 
@@ -135,15 +136,13 @@ class PlannerNode(Node):
         self._settings = settings
         self._scenario = scenario
         if settings.record_dir:
-            from .. import files  # noqa: WPS433
-            files.remove_stale_parts(settings.record_dir)  # of a node killed while it wrote
+            from .. import recorder  # noqa: WPS433
+            recorder.clean_record_dir(settings.record_dir)  # of a node killed while it wrote
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._post_set_parameters)
 
-        latched = common.latched_qos()
-        self._object_path_pub = self.create_publisher(Path, "~/object_path", latched)
-        self._plan_markers_pub = self.create_publisher(MarkerArray, "~/plan_markers", latched)
-        self._tree_markers_pub = self.create_publisher(MarkerArray, "~/tree_markers", latched)
+        self._status_topic = messages.topic(messages.STATUS, self._fqn)
+        self._topics = PlanTopics(self, self._fqn, exclude=[self._status_topic])
         self._status_pub = self.create_publisher(DiagnosticStatus, "~/status", common.latched_qos(10))
         # waiting requests are coroutines woken by this guard condition (and the timer, should a wake be missed)
         self._wake = self.create_guard_condition(lambda: None, callback_group=self._cb)
@@ -257,15 +256,14 @@ class PlannerNode(Node):
                                   "drones": ",".join(d.name for d in scenario.drones)})
 
     def _sync_drones(self) -> None:
-        """One ``~/<drone>/plan`` service and ``~/<drone>/path`` topic per drone of the current scenario."""
+        """One ``~/<drone>/plan`` service and the drone topics per drone of the current scenario."""
         tokens = common.unique_tokens(d.name for d in self._scenario.drones)
+        self._topics.sync([d.name for d in self._scenario.drones])
         for tok in list(self._drone_services):
             if tok not in tokens:
                 self.destroy_service(self._drone_services.pop(tok))
-                self.destroy_publisher(self._drone_publishers.pop(tok))
         for tok in tokens:
             if tok not in self._drone_services:
-                self._drone_publishers[tok] = self.create_publisher(Path, f"~/{tok}/path", common.latched_qos())
                 self._drone_services[tok] = self.create_service(
                     GetPlan, f"~/{tok}/plan", partial(self._on_plan, drone=tok), callback_group=self._cb,
                     qos_profile=common.service_qos())
@@ -440,16 +438,6 @@ class PlannerNode(Node):
         wall = outcome.wall_time_s
         t0_ns = self._now_ns()
         waypoints = doc.get("waypoints", []) if result.success else []
-        if waypoints:
-            poses = np.array([w["object_pose"] for w in waypoints], dtype=float)
-            object_path = cv.object_path_to_msg(poses, s.frame_id, t0_ns, s.waypoint_period)
-            drone_paths = {}
-            for i, tok in enumerate(tokens):
-                pts = np.array([w["drone_positions"][i] for w in waypoints], dtype=float)
-                drone_paths[tok] = cv.points_path_to_msg(pts, s.frame_id, t0_ns, s.waypoint_period)
-        else:
-            object_path = Path(header=cv.header(s.frame_id, t0_ns))
-            drone_paths = {tok: Path(header=cv.header(s.frame_id, t0_ns)) for tok in tokens}
         values: Dict[str, Any] = {
             "request_id": job.request_id, "state": "done",
             "success": bool(result.success), "reason": result.reason,
@@ -461,17 +449,15 @@ class PlannerNode(Node):
             "request": req.text,
         }
         level = OK if result.success else WARN
-        try:
-            markers = (cv.plan_markers(doc if result.success else
-                                       {"request": doc.get("request", {}), "object": doc.get("object", {})},
-                                       s.frame_id, t0_ns, s.waypoint_period),
-                       cv.tree_markers(result.tree or {}, s.frame_id, t0_ns))
-        except Exception as exc:  # noqa: BLE001 - markers are a view; the answer stands
-            log.error(f"request {job.request_id}: markers failed: {exc}")
-            values["markers_error"] = str(exc)
-            markers = None
+        # every topic's message from one builder: published below, recorded in the MCAP, and the answer's paths
+        shown = dict(doc, waypoints=waypoints)
+        msgs = messages.plan_messages(shown, result.tree, step_s=s.waypoint_period, frame_id=s.frame_id,
+                                      start_ns=t0_ns, prefix=self._fqn)
+        latched = {m.topic: m for m in msgs if m.time_ns == t0_ns}
+        object_path = to_ros(latched[messages.topic(messages.OBJECT_PATH, self._fqn)])
+        drone_paths = {tok: to_ros(latched[messages.drone_topic(tok, "path", self._fqn)]) for tok in tokens}
         if s.record_dir:
-            self._record(job, result, values)
+            self._record(job, shown, result.tree, t0_ns, values)
             if "record_error" in values:
                 level = WARN  # the plan stands; its log is missing
         message = f"request {job.request_id}: {'plan found' if result.success else 'no plan'}: {result.reason}"
@@ -483,29 +469,22 @@ class PlannerNode(Node):
             log.info(line)
         else:
             log.warning(line)
-        # the topics carry what the answer says: this plan, or an empty path for no plan
-        self._object_path_pub.publish(object_path)
-        for tok, path in drone_paths.items():
-            pub = self._drone_publishers.get(tok)
-            if pub is not None:
-                pub.publish(path)
-        if markers is not None:
-            self._plan_markers_pub.publish(markers[0])
-            self._tree_markers_pub.publish(markers[1])
+        # the topics carry what the answer says: this plan, or empty paths for no plan
+        self._topics.publish(msgs)
         self._publish_status(level, message, values)
-        outcome.data.update(object_path=object_path, drone_paths=drone_paths, level=level, values=values)
+        outcome.data.update(object_path=object_path, drone_paths=drone_paths, level=level, values=values,
+                            messages=msgs, document=shown)
 
-    def _record(self, job: "jobs.Job", result, values: Dict[str, Any]) -> None:
-        """Write the run's MCAP log; an error is reported in ``values`` and logged, never raised."""
+    def _record(self, job: "jobs.Job", document: Dict[str, Any], tree: Optional[Dict[str, Any]], t0_ns: int,
+                values: Dict[str, Any]) -> None:
+        """Write the run's bag (the messages just published); an error is reported in ``values``, never raised."""
         s = job.request.context["settings"]
         try:
-            from .. import files, recorder  # noqa: WPS433 - optional at import time
-            os.makedirs(s.record_dir, exist_ok=True)
-            files.remove_stale_parts(s.record_dir)  # of a node killed while it wrote
-            path = os.path.join(s.record_dir, recorder.run_file_name(job.request.scenario.name, job.request.variant,
-                                                                     job.request_id))
-            recorder.record_run(path, result.document, result.tree)
-            values["record_file"] = path
+            from .. import recorder  # noqa: WPS433 - optional at import time
+            runs = recorder.RunRecorder(s.record_dir, step_s=s.waypoint_period, frame_id=s.frame_id,
+                                        prefix=self._fqn)
+            status = messages.status_message(document, name=STATUS_NAME, values=values)
+            values["record_file"] = runs.record(document, tree, job.request_id, start_ns=t0_ns, status=status)
         except Exception as exc:  # noqa: BLE001
             self.get_logger().error(f"request {job.request_id}: MCAP log failed: {exc}\n{traceback.format_exc()}")
             values["record_error"] = f"{type(exc).__name__}: {exc}"
@@ -515,6 +494,7 @@ class PlannerNode(Node):
     def stop(self, timeout: float = 1.0) -> None:
         """Refuse new requests, abort the running plan, answer the waiting ones, join the worker."""
         self.jobs.stop(timeout)
+        self._topics.close()
 
 
 def main(args=None) -> int:

@@ -5,11 +5,12 @@ Topics (all transient local, ``~`` = ``/scenario_publisher``):
 - ``~/environment/<shape>`` (``geometry_msgs/PolygonStamped``): one per
   environment shape (name made a valid ROS name token);
 - ``~/environment_markers`` (``visualization_msgs/MarkerArray``): every shape
-  filled with a colour by its friction (ice blue mu = 0 to brown mu >= 1),
-  its outline, and a text label "name mu=...";
+  filled with a colour by its friction (light blue mu = 0 to brick red
+  mu >= 1), its outline, and a text label "name mu=..." (the planner's
+  environment markers, :mod:`uav_manip_planner.messages`);
 - ``~/start``, ``~/goal`` (``geometry_msgs/PoseStamped``): the variant's
   object poses;
-- ``~/object_markers``: the object's outline at start (green) and goal (red);
+- ``~/object_markers``: the object's outline at start (blue) and goal (green);
 - ``~/drone_markers``: each drone drawn schematically at the start pose, a
   cable length straight above its attachment point, with its name, max
   thrust and cable length. (The planned drone positions are the planner
@@ -24,13 +25,14 @@ import sys
 import threading
 from typing import Any, Dict
 
-import numpy as np
 from geometry_msgs.msg import PolygonStamped, PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
+from .. import messages
 from . import common, conversions as cv
+from .topics import from_dict
 
 NODE_NAME = "scenario_publisher"
 
@@ -105,34 +107,15 @@ class ScenarioPublisher(Node):
                 self._shapes[tok].publish(cv.polygon_stamped_to_msg(shape.vertices, frame, stamp))
             for tok in [t for t in self._shapes if t not in tokens]:
                 self.destroy_publisher(self._shapes.pop(tok))
-            self._env_markers.publish(cv.environment_markers(sc.environment, frame, stamp))
+            markers = {self._env_markers: messages.environment_markers(sc.environment, frame, stamp),
+                       self._object_markers: messages.start_goal_markers(sc, frame, stamp),
+                       self._drone_markers: messages.scenario_drone_markers(sc, frame, stamp)}
+            for pub, msg in markers.items():
+                pub.publish(from_dict(messages.MARKER_ARRAY, msg))
             self._start.publish(cv.pose_stamped_to_msg(sc.start, frame, stamp))
             self._goal.publish(cv.pose_stamped_to_msg(sc.goal, frame, stamp))
-            polys = [np.asarray(p, dtype=float) for p in sc.obj.polygons]
-            obj = [cv.delete_all_marker(frame, stamp)]
-            obj += cv.object_markers(polys, sc.start, "object_start", 0, frame, stamp, cv.START_COLOR, "start")
-            obj += cv.object_markers(polys, sc.goal, "object_goal", 0, frame, stamp, cv.GOAL_COLOR, "goal")
-            self._object_markers.publish(MarkerArray(markers=obj))
-            self._drone_markers.publish(MarkerArray(markers=self._drone_marker_list(sc, frame, stamp)))
         self.get_logger().info(f"published scenario {sc.name!r} variant {sc.variant!r}: "
                                f"{len(sc.environment)} shapes, {len(sc.drones)} drones, frame {frame!r}")
-
-    @staticmethod
-    def _drone_marker_list(sc, frame: str, stamp: int) -> list:
-        markers = [cv.delete_all_marker(frame, stamp)]
-        attach = [cv.body_to_world(sc.start, np.asarray(d.attachment, dtype=float))[0] for d in sc.drones]
-        above = [a + np.array([0.0, float(d.cable_length)]) for a, d in zip(attach, sc.drones)]
-        if not sc.drones:
-            return markers
-        markers.append(cv.sphere_list_marker(np.array(above), "drones", 0, frame, stamp, cv.DRONE_COLOR, 0.12))
-        markers.append(cv.line_list_marker(np.array([[a, b] for a, b in zip(attach, above)]), "cables", 0, frame,
-                                           stamp, cv.CABLE_COLOR, 0.005))
-        for i, (d, p) in enumerate(zip(sc.drones, above)):
-            markers.append(cv.text_marker(p + np.array([0.0, 0.15]),
-                                          f"{d.name} (max {float(d.max_thrust):.3g} N, cable "
-                                          f"{float(d.cable_length):.3g} m)", "drone_label", i, frame, stamp,
-                                          cv.DRONE_COLOR))
-        return markers
 
 
 def main(args=None) -> int:
