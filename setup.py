@@ -16,6 +16,7 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/scenarios", sorted(glob("scenarios/*.yaml"))),
         ("share/" + PACKAGE + "/config", sorted(glob("config/*.yaml")) + sorted(glob("config/*.json"))),
+        ("share/" + PACKAGE + "/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

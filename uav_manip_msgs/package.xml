@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>Interfaces of uav_manip_planner: the PlanManipulation service and action (every drone path in one answer, error codes, feedback, cancel).</description>
   <maintainer email="maintainers@uav-manip-planner.dev">uav_manip_planner maintainers</maintainer>
-  <license>BSD-3-Clause</license>
+  <license file="LICENSE">BSD-3-Clause</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
