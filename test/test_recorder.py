@@ -512,7 +512,8 @@ async def _live_session(port: int, view: LiveView, doc: Dict[str, Any], tree: Di
         base = {t.topic for t in messages.topics_of(None)}
         await until(lambda _: base <= set(out["channels"]), "the base channels")
         # the tree published before the client connected arrives on subscription (latched)
-        sub = {"op": "subscribe", "subscriptions": [{"id": 1, "channelId": out["channels"][T(messages.TREE_MARKERS)]["id"]}]}
+        tree_channel = out["channels"][T(messages.TREE_MARKERS)]["id"]
+        sub = {"op": "subscribe", "subscriptions": [{"id": 1, "channelId": tree_channel}]}
         await ws.send(json.dumps(sub))
         raw = await until(lambda m: isinstance(m, bytes) and m[0] == 1 and struct.unpack_from("<I", m, 1)[0] == 1,
                           "a tree_markers message")

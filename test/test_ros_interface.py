@@ -90,7 +90,8 @@ def test_interface_package_has_the_srv_and_the_action(ros_env):
     assert (empty.seed, empty.planner, empty.time_limit, empty.goal_radius) == (-1, "", 0.0, 0.0)
     assert DroneWaypoints.CABLE_STRAINED != DroneWaypoints.CABLE_LOOSE
     share = ros_env["install"] / "uav_manip_msgs" / "share" / "uav_manip_msgs"
-    assert (share / "srv" / "PlanManipulation.srv").is_file() and (share / "action" / "PlanManipulation.action").is_file()
+    assert (share / "srv" / "PlanManipulation.srv").is_file()
+    assert (share / "action" / "PlanManipulation.action").is_file()
 
 
 # --------------------------------------------------------------------------- package.xml
@@ -231,7 +232,8 @@ def test_live_topics_equal_the_topics_of_the_nodes_recording(ros_env, tmp_path):
         client.node.create_subscription(message_class(messages.POSE_STAMPED), f"{fqn}/object_pose",
                                         poses.append, 10)
         before = time.time_ns()
-        req = GetPlan.Request(start=cv.pose_stamped_to_msg(sc.start, "map"), goal=cv.pose_stamped_to_msg(sc.goal, "map"))
+        req = GetPlan.Request(start=cv.pose_stamped_to_msg(sc.start, "map"),
+                              goal=cv.pose_stamped_to_msg(sc.goal, "map"))
         path = client.call(GetPlan, f"{fqn}/plan", req).plan
         after = time.time_ns()
         n = len(path.poses)

@@ -593,7 +593,10 @@ def state_markers(document: Dict[str, Any], k: int, frame_id: str, time_ns: int)
             i = int(contact["drone"])
             if i >= len(positions):
                 continue
-            a = _arr(contact["point"], (2,)) if "point" in contact else q[:2] + rot @ _arr(drones[i]["attachment"], (2,))
+            if "point" in contact:
+                a = _arr(contact["point"], (2,))
+            else:
+                a = q[:2] + rot @ _arr(drones[i]["attachment"], (2,))
             markers += cable_marker(i, a, positions[i], mode, frame_id, time_ns)
         else:
             pt = _arr(contact["point"], (2,))
