@@ -251,7 +251,8 @@ def test_live_topics_equal_the_topics_of_the_nodes_recording(ros_env, tmp_path):
                 live[name] = kinds[0]
             return all(t in live for t in wanted if importable(wanted[t]))
         assert client.spin_until(graph_complete, 10.0), (sorted(live), node.text())
-        live = {t: k for t, k in live.items() if t not in ("/rosout", "/parameter_events")}
+        # the node's own topics: not ROS's (/rosout, /parameter_events) nor an action's (<name>/_action/...)
+        live = {t: k for t, k in live.items() if t not in ("/rosout", "/parameter_events") and "/_action/" not in t}
         # ... are the recording's channels (types not installed here, tf2_msgs, are recorded but not published)
         (bag,) = list(rec.iterdir())
         (mcap_file,) = list(bag.glob("*.mcap"))
