@@ -263,6 +263,13 @@ def test_live_topics_equal_the_topics_of_the_nodes_recording(ros_env, tmp_path):
             recorded = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
             decoded = [(c.topic, m.log_time, ros) for _, c, m, ros in reader.iter_decoded_messages()]
         assert recorded == wanted
+        # the folder is a bag rosbags opens (from metadata.yaml) and reads every message of
+        from rosbags.rosbag2 import Reader
+        from rosbags.typesys import Stores, get_typestore
+        store = get_typestore(Stores.ROS2_JAZZY)
+        with Reader(bag) as reader:
+            assert reader.message_count == len(decoded)
+            assert sum(1 for c, _, raw in reader.messages() if store.deserialize_cdr(raw, c.msgtype)) == len(decoded)
         assert live == {t: k for t, k in wanted.items() if importable(k)}
         if not importable(messages.TF_MESSAGE):
             assert messages.TOPIC_TF in recorded and messages.TOPIC_TF not in live
