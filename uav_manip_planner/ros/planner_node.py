@@ -12,6 +12,10 @@ Interface (``~`` is the node's name, ``/uav_manip_planner`` by default):
   result is cached by request content (request poses, goal radius and every
   parameter that changes the answer), so ``~/plan`` and ``~/<drone>/plan``
   with the same request give waypoint k of one plan at the same stamp.
+- service and action ``~/plan_manipulation`` (``uav_manip_msgs``, when
+  installed; :mod:`.manipulation`): every drone path, thrust and cable mode
+  in one answer, error codes, per-request planner, seed and time limit;
+  the action with feedback and cancel. Same worker, queue and cache.
 - topics: those of :mod:`uav_manip_planner.messages` with the node's name as
   prefix (paths, drone trajectory, markers, ``/tf`` and ``/tf_static``,
   published by :class:`.topics.PlanTopics`: the latched ones at once, the
@@ -153,6 +157,7 @@ class PlannerNode(Node):
         self._plan_srv = self.create_service(GetPlan, "~/plan", self._on_plan, callback_group=self._cb,
                                              qos_profile=common.service_qos())
         self._sync_drones()
+        self._manipulation = self._serve_manipulation()
         self._name_watch = common.watch_duplicate_name(
             self, on_duplicate=lambda message: self._publish_status(ERROR, message, {"state": "duplicate name"}))
 
@@ -163,6 +168,21 @@ class PlannerNode(Node):
             f"ready: scenario {scenario.name!r} variant {settings.variant!r}, drones "
             f"{[d.name for d in scenario.drones]}, services {self.resolve_service_name('~/plan')} and "
             f"{[self.resolve_service_name(f'~/{t}/plan') for t in self._drone_tokens]}")
+
+    def _serve_manipulation(self):
+        """The PlanManipulation service and action (:mod:`.manipulation`); None without ``uav_manip_msgs``."""
+        try:
+            from .manipulation import ManipulationServer
+            return ManipulationServer(self)
+        except Exception as exc:  # noqa: BLE001 - ImportError, or its type support not found
+            self.get_logger().warning(f"no ~/plan_manipulation service and action: uav_manip_msgs not usable "
+                                      f"({type(exc).__name__}: {exc}); the GetPlan services are served")
+            return None
+
+    def plan_context(self) -> Tuple[Settings, Any, List[str]]:
+        """The current settings, scenario and drone tokens (for requests of other interfaces)."""
+        with self._lock:
+            return self._settings, self._scenario, list(self._drone_tokens)
 
     def _log_error(self, text: str) -> None:
         try:
