@@ -24,8 +24,8 @@
   <exec_depend>launch_ros</exec_depend>
 
   <!-- The core (rosdep keys: system packages, ROS packages, and pip keys where no system package exists).
-       pymunk, daqp and foxglove-sdk have no rosdep key: docs/ros.md installs them with pip in a venv
-       (versions: requirements.txt). -->
+       pymunk, daqp, foxglove-sdk and ray (sweeps on a Ray cluster) have no rosdep key: docs/ros.md
+       installs them with pip in a venv (versions: requirements.txt). -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -107,7 +107,7 @@ IMPORT_KEYS = {
     "trajectory_msgs": "trajectory_msgs", "tf2_msgs": "tf2_msgs",
 }
 #: Modules without a rosdep key: docs/ros.md installs them with pip.
-PIP_ONLY = {"pymunk", "daqp", "foxglove"}
+PIP_ONLY = {"pymunk", "daqp", "foxglove", "ray"}
 
 
 def _imports(folder: FsPath):
@@ -136,7 +136,7 @@ def test_package_xml_declares_every_dependency():
     assert {"launch", "launch_ros"} <= declared   # the launch file's
     assert {"python3-pytest", "python3-rosbags-pip", "python3-websockets"} <= declared  # the tests'
     ros_md = (REPO / "docs" / "ros.md").read_text()
-    pip_names = {"pymunk": "pymunk", "daqp": "daqp", "foxglove": "foxglove-sdk"}
+    pip_names = {"pymunk": "pymunk", "daqp": "daqp", "foxglove": "foxglove-sdk", "ray": "ray"}
     for module in third_party & PIP_ONLY:
         assert re.search(rf"pip install[^\n]*\b{re.escape(pip_names[module])}\b", ros_md), module
     msgs = ET.parse(REPO / "uav_manip_msgs" / "package.xml").getroot()
