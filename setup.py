@@ -9,11 +9,14 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=[PACKAGE, PACKAGE + ".*"]),
+    # message definitions of interfaces that have no wheel (tf2_msgs), read by interfaces.py
+    package_data={PACKAGE: ["interfaces/share/*/msg/*.msg", "interfaces/share/*/msg/*.json"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/scenarios", sorted(glob("scenarios/*.yaml"))),
         ("share/" + PACKAGE + "/config", sorted(glob("config/*.yaml")) + sorted(glob("config/*.json"))),
+        ("share/" + PACKAGE + "/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
