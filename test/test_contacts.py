@@ -52,3 +52,20 @@ def test_a_turned_square_on_a_segmented_ground_keeps_its_one_corner():
     h = det.rest_height(3.0, 0.4)
     cs = det.detect([3.0, h, 0.4])
     assert len(cs.contacts) == 1 and cs.max_depth <= sc.max_penetration
+
+
+@pytest.mark.parametrize("variant,field", [("start-centred", "start"), ("goal-centred", "goal")])
+def test_an_overlap_with_coinciding_centres_is_found(variant, field):
+    """Where the object's centre and a shape's coincide, the collision library gives no normal and no
+    depth; the separating axes still measure the overlap, and the request is refused for it."""
+    from pathlib import Path
+
+    from uav_manip_planner import api
+    path = str(Path(__file__).parent / "data" / "hidden_block.yaml")
+    sc = load_scenario(path, variant)
+    q = sc.start if field == "start" else sc.goal
+    cs = ContactDetector(sc).detect(q)
+    assert cs.max_depth == pytest.approx(0.25, abs=1e-9)  # least push apart: vertically, 0.2 + 0.05
+    assert all(np.linalg.norm(c.normal) == pytest.approx(1.0) for c in cs.contacts)
+    with pytest.raises(ValueError, match=rf"{field}: .*overlaps the environment by 0.2500 m"):
+        api.check_request(sc, sc.start, sc.goal, sc.goal_radius)

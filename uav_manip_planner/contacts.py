@@ -101,6 +101,14 @@ class ContactDetector:
                     continue
                 cps = info.contact_point_set
                 nx, ny = -cps.normal.x, -cps.normal.y  # world normal into the object
+                if nx * nx + ny * ny < 0.25:
+                    # pymunk gives no normal (and distance 0) where the two centres coincide: a deep
+                    # overlap whose depth only the separating axes tell; no contact to use there
+                    r_t = rotation(th).T
+                    world = self._object_polys[k] @ r_t + (x, y)
+                    axes = np.vstack([self._object_normals[k] @ r_t, self._env_normals[idx]])
+                    max_depth = max(max_depth, sat_depth(world, self._env_polys[idx], axes))
+                    continue
                 sat = None
                 for pt in cps.points:
                     depth = -(pt.distance + self.margin)
