@@ -436,6 +436,7 @@ class ManifoldRRT(RRT):
         if reach is None:
             reach = self.opt.goal_extension if to_goal else self.opt.max_extension
         size0 = len(self.nodes)
+        last_v = None  # the twist of the last step taken
         while travelled < reach:
             if deadline is not None and deadline():
                 break
@@ -452,7 +453,7 @@ class ManifoldRRT(RRT):
                                                          prev_drones)
                 v_o = motion[0] if motion is not None else v_o
             if chosen is None:
-                if added and self.nodes[added[-1]].motion is None:
+                if last_v is not None and self.nodes[added[-1]].motion is None:
                     # this pose cannot be held: reach the next contact event from the last one
                     added += self._land(added[-1], last_v)
                 break
