@@ -21,7 +21,7 @@ Interface (``~`` is the node's name, ``/uav_manip_planner`` by default):
   published by :class:`.topics.PlanTopics`: the latched ones at once, the
   per-waypoint ones played at their stamps), the same messages its MCAP
   logs record; ``~/status`` (``diagnostic_msgs/DiagnosticStatus``, keeps the
-  last 10).
+  last STATUS_DEPTH = 100).
 
 Threading: planning runs in one worker thread (:mod:`.jobs`); the plan
 services are coroutines: a request is checked at once and then awaits its
@@ -62,6 +62,7 @@ from . import common, conversions as cv, jobs
 from .topics import PlanTopics, to_ros
 
 NODE_NAME = "uav_manip_planner"
+STATUS_DEPTH = 100  # statuses ~/status keeps for reliable delivery and late subscribers
 STATUS_NAME = "uav_manip_planner: plan"
 #: Executor threads (waiting plan requests hold none).
 NUM_THREADS = 4
@@ -147,7 +148,8 @@ class PlannerNode(Node):
 
         self._status_topic = messages.topic(messages.STATUS, self._fqn)
         self._topics = PlanTopics(self, self._fqn, exclude=[self._status_topic])
-        self._status_pub = self.create_publisher(DiagnosticStatus, "~/status", common.latched_qos(10))
+        # deep enough for a burst of requests (each gives up to three statuses) to reach a subscriber whole
+        self._status_pub = self.create_publisher(DiagnosticStatus, "~/status", common.latched_qos(STATUS_DEPTH))
         # waiting requests are coroutines woken by this guard condition (and the timer, should a wake be missed)
         self._wake = self.create_guard_condition(lambda: None, callback_group=self._cb)
         self._wake_timer = self.create_timer(0.25, lambda: None, callback_group=self._cb)
