@@ -89,9 +89,10 @@ def hold_problem(mech: Mechanics, st) -> str:
         thrust = air_thrust_problem(mech.scenario)
         if thrust:
             return f"not in static equilibrium {where}: {thrust}"
-        if len(mech.scenario.drones) == 1:
+        hang = hang_angle(mech.scenario, 0)
+        if len(mech.scenario.drones) == 1 and abs(se2.angle_difference(st.q[2], hang)) > 1e-6:
             return (f"not in static equilibrium {where}: one cable holds the object in the air only turned to "
-                    f"{hang_angle(mech.scenario, 0):.4f} rad (its attachment straight above the centre of mass)")
+                    f"{hang:.4f} rad (its attachment straight above the centre of mass)")
     detail = mech.last_refusal or "the cables cannot balance the object's weight and moment there"
     return f"not in static equilibrium {where}: no contact mode holds it within the drone limits ({detail})"
 
