@@ -43,8 +43,13 @@ objects:
 drone_models:
   standard:
     # A small quadrotor: 0.5 kg, 20 N of thrust (about 4 times its weight),
-    # 0.7 rad (40 deg) of tilt, on a 1 m cable.
+    # 0.7 rad (40 deg) of tilt, on a 1 m cable. It flies plans at up to
+    # 1 m/s and 1 m/s^2 (max_speed, max_acceleration; these are also the
+    # defaults of a model without them): slow against its 30 m/s^2 of spare
+    # thrust, as the quasi-static waypoints want.
     mass: 0.5
     max_thrust: 20.0
     max_tilt: 0.7
     cable_length: 1.0
+    max_speed: 1.0
+    max_acceleration: 1.0

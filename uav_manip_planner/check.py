@@ -207,8 +207,68 @@ def _check_flight(tag: str, a: dict, b: dict, drones: list) -> List[str]:
     return errs
 
 
+SPEED_TOL = 1e-6
+
+
+def rest_to_rest_time(d: float, v: float, a: float) -> float:
+    """The least time to move a distance d from rest to rest at speed <= v and acceleration <= a."""
+    if d <= v * v / a:
+        return 2.0 * math.sqrt(d / a)
+    return d / v + v / a
+
+
+def check_timing(doc: dict) -> List[str]:
+    """The waypoints' ``time``: 0 at the first waypoint, strictly increasing, and every segment long
+    enough for each mover to go from rest to rest within its limits (every waypoint is an
+    equilibrium, so the plan stops there): each drone straight between its positions within its
+    ``max_speed`` and ``max_acceleration``, the object's centre of mass and its turn within
+    ``request.timing`` (``max_speed``, ``max_acceleration``, ``max_turn_rate``,
+    ``max_angular_acceleration``). A plan without times (older plans) has nothing to check; a plan
+    with times on some waypoints only is a violation."""
+    wps = doc["waypoints"]
+    have = [("time" in w) for w in wps]
+    if not any(have):
+        return []
+    if not all(have):
+        return [f"waypoint {have.index(False)}: no time (other waypoints have one)"]
+    errs = []
+    times = [w["time"] for w in wps]
+    if not all(isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t) for t in times):
+        return [f"waypoint times {times[:5]}...: must be finite numbers"]
+    if abs(times[0]) > 1e-9:
+        errs.append(f"waypoint 0: time {times[0]} is not 0")
+    lim = doc.get("request", {}).get("timing") or {}
+    com_body = np.asarray(doc["object"]["com"], float)
+    for k in range(len(wps) - 1):
+        dt = times[k + 1] - times[k]
+        tag = f"waypoint {k}->{k + 1}"
+        if not dt > 0:
+            errs.append(f"{tag}: time does not increase ({times[k]} to {times[k + 1]})")
+            continue
+        movers = []
+        p0, p1 = np.asarray(wps[k]["drone_positions"], float), np.asarray(wps[k + 1]["drone_positions"], float)
+        for j, d in enumerate(doc["drones"]):
+            if "max_speed" in d and "max_acceleration" in d:
+                movers.append((d["name"], "m", float(np.linalg.norm(p1[j] - p0[j])), d["max_speed"],
+                               d["max_acceleration"]))
+        q0, q1 = np.asarray(wps[k]["object_pose"], float), np.asarray(wps[k + 1]["object_pose"], float)
+        if "max_speed" in lim and "max_acceleration" in lim:
+            c0, c1 = q0[:2] + _rot(q0[2]) @ com_body, q1[:2] + _rot(q1[2]) @ com_body
+            movers.append(("the object", "m", float(np.linalg.norm(c1 - c0)), lim["max_speed"],
+                           lim["max_acceleration"]))
+        if "max_turn_rate" in lim and "max_angular_acceleration" in lim:
+            turn = abs((q1[2] - q0[2] + math.pi) % (2 * math.pi) - math.pi)
+            movers.append(("the object's turn", "rad", turn, lim["max_turn_rate"], lim["max_angular_acceleration"]))
+        for name, unit, dist, v, a in movers:
+            need = rest_to_rest_time(dist, v, a)
+            if need > dt * (1 + SPEED_TOL) + 1e-12:
+                errs.append(f"{tag}: {name} moves {dist:.4g} {unit} in {dt:.4g} s, faster than its limits allow "
+                            f"(speed {v}, acceleration {a}: at least {need:.4g} s from rest to rest)")
+    return errs
+
+
 def check_plan(doc: dict) -> List[str]:
-    """Every violation of the plan contract in doc, as readable strings."""
+    """Every violation of the plan contract in doc, as readable strings (check_timing's included)."""
     errs: List[str] = []
     if doc.get("format") != "uav_manip_planner/plan":
         return [f"format: {doc.get('format')!r}: not a plan document"]
@@ -335,6 +395,7 @@ def check_plan(doc: dict) -> List[str]:
                         if d > max_pen + 1e-9:
                             errs.append(f"{tag}->{k + 1}: object passes through {doc['environment'][e_i]['name']} "
                                         f"({d:.4f} m)")
+    errs += check_timing(doc)
     return errs
 
 

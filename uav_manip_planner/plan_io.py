@@ -22,6 +22,7 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
+from . import timing
 from .files import atomic_write  # noqa: F401 - part of this module's API
 from .mechanics import Mechanics, Modes, PoseState
 from .se2 import rotation
@@ -80,8 +81,12 @@ def build_waypoints(mech: Mechanics, result: TreeResult) -> List[Dict[str, Any]]
 
 
 def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, planner: str, request: Dict[str, Any],
-                   waypoints: Optional[List[Dict[str, Any]]] = None, extra_stats: Optional[dict] = None) -> dict:
-    """The plan document of one run (also for a failed run: success false, no waypoints)."""
+                   waypoints: Optional[List[Dict[str, Any]]] = None, extra_stats: Optional[dict] = None,
+                   object_limits: timing.ObjectLimits = timing.ObjectLimits()) -> dict:
+    """The plan document of one run (also for a failed run: success false, no waypoints).
+
+    Every waypoint gets its ``time`` (timing.py) from the drones' speed and acceleration limits and
+    the object's quasi-static limits ``object_limits``, which the request records as ``timing``."""
     st = result.stats
     stats = {"planning_time_s": st.planning_time_s, "tree_nodes": st.tree_nodes, "sampled_nodes": st.sampled_nodes,
              "path_nodes": st.path_nodes, "min_goal_distance": st.min_goal_distance, "qp_solves": st.qp_solves,
@@ -90,11 +95,11 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
     if waypoints is None:
         waypoints = build_waypoints(mech, result)
     dynamic = any("quasi_dynamic" in w for w in waypoints)
-    return {
+    doc = {
         "format": FORMAT, "version": VERSION_QUASI_DYNAMIC if dynamic else VERSION,
         "scenario": scenario.name, "variant": scenario.variant, "planner": planner,
         "request": {"start": _r(result.start), "goal": _r(result.goal), "goal_radius": result.goal_radius,
-                    **request},
+                    **request, "timing": object_limits.as_dict()},
         "success": bool(result.success), "reason": result.reason,
         "stats": stats,
         "gravity": scenario.gravity,
@@ -103,12 +108,16 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
                    "friction": scenario.obj.friction,
                    "polygons": [_r(p) for p in scenario.obj.polygons]},
         "drones": [{"name": d.name, "mass": d.mass, "max_thrust": d.max_thrust, "max_tilt": d.max_tilt,
-                    "cable_length": d.cable_length, "attachment": _r(d.attachment), "radius": d.radius}
-                   for d in scenario.drones],
+                    "cable_length": d.cable_length, "attachment": _r(d.attachment), "radius": d.radius,
+                    "max_speed": d.max_speed, "max_acceleration": d.max_acceleration} for d in scenario.drones],
         "environment": [{"name": s.name, "friction": s.friction, "vertices": _r(s.vertices)}
                         for s in scenario.environment],
         "waypoints": waypoints,
     }
+    timing.assign_times(waypoints, doc["drones"], scenario.obj.com, object_limits)
+    if waypoints:
+        stats["duration_s"] = waypoints[-1]["time"]
+    return doc
 
 
 def tree_document(scenario: Scenario, result: TreeResult) -> dict:
@@ -139,14 +148,14 @@ def summary_text(doc: dict) -> str:
         f"QP solves: {s['qp_solves']}"
         + (f"  ({1e6 * s['qp_time_s'] / s['qp_solves']:.1f} us each)" if s.get("qp_solves") else ""),
     ]
-    for k in ("effort", "drone_path_length", "max_drone_jump"):
+    for k in ("effort", "drone_path_length", "max_drone_jump", "duration_s"):
         if k in s:
             lines.append(f"{k.replace('_', ' ')}: {s[k]:.4f}")
     if doc["waypoints"]:
-        lines.append("waypoints (object pose | modes):")
+        lines.append("waypoints (time | object pose | modes):")
         for k, w in enumerate(doc["waypoints"]):
             modes = " ".join(c["mode"] for c in w["contacts"])
-            lines.append(f"  {k:3d} {np.round(w['object_pose'], 4).tolist()} | {modes}")
+            lines.append(f"  {k:3d} {w.get('time', 0.0):7.2f} s {np.round(w['object_pose'], 4).tolist()} | {modes}")
     return "\n".join(lines) + "\n"
 
 

@@ -17,6 +17,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
+from .timing import DEFAULT_DRONE_MAX_ACCELERATION, DEFAULT_DRONE_MAX_SPEED
+
 ENV_MODES = ("fixed", "separate", "right-slide", "left-slide")
 ATT_MODES = ("strained", "loose")
 DRONE_RADIUS = 0.1  # default radius of a drone's body [m]
@@ -46,6 +48,8 @@ class Drone:
     attachment: np.ndarray  # body frame point
     normal: np.ndarray  # body frame unit normal into the object at the attachment
     radius: float = DRONE_RADIUS  # the drone's body: a disc that keeps clear of everything else
+    max_speed: float = DEFAULT_DRONE_MAX_SPEED  # m/s, along the plan (timing.py)
+    max_acceleration: float = DEFAULT_DRONE_MAX_ACCELERATION  # m/s^2
 
 
 @dataclass
@@ -539,7 +543,11 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             max_tilt=_number(merged, "max_tilt", dpath, dwhere, lo=0.0, lo_open=True),
             cable_length=_number(merged, "cable_length", dpath, dwhere, lo=0.0, lo_open=True),
             attachment=att, normal=normal / np.linalg.norm(normal),
-            radius=_number(merged, "radius", dpath, dwhere, lo=0.0, default=DRONE_RADIUS)))
+            radius=_number(merged, "radius", dpath, dwhere, lo=0.0, default=DRONE_RADIUS),
+            max_speed=_number(merged, "max_speed", dpath, dwhere, lo=0.0, lo_open=True,
+                              default=DEFAULT_DRONE_MAX_SPEED),
+            max_acceleration=_number(merged, "max_acceleration", dpath, dwhere, lo=0.0, lo_open=True,
+                                     default=DEFAULT_DRONE_MAX_ACCELERATION)))
     names = [d.name for d in drones]
     if len(set(names)) != len(names):
         raise ScenarioError(f"{path}: drones: {names!r}: drone names must be unique")

@@ -1,0 +1,111 @@
+"""Waypoint times (timing.py) and their check (check.check_timing)."""
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from uav_manip_planner import check, timing
+from uav_manip_planner.scenario import load_scenario
+
+from conftest import planned
+
+
+def test_profile_is_rest_to_rest_within_every_bound():
+    bounds = [(0.3, 1.0, 1.0), (0.15, 0.5, 0.5), (0.2, 1.0, 1.0)]
+    for scale in (0.1, 1.0, 10.0):  # triangles and trapezoids
+        b = [(d * scale, v, a) for d, v, a in bounds]
+        T, V, A = timing.segment_profile(b)
+        tau = np.linspace(0.0, T, 2001)
+        s, ds, dds = timing.profile(tau, T, V, A)
+        assert s[0] == pytest.approx(0.0) and s[-1] == pytest.approx(1.0)
+        assert ds[0] == pytest.approx(0.0) and ds[-1] == pytest.approx(0.0, abs=1e-9)
+        assert np.all(np.diff(s) >= -1e-12)
+        assert np.allclose(np.gradient(s, tau), ds, atol=2 * A * (tau[1] - tau[0]))
+        for d, v, a in b:
+            assert d * ds.max() <= v * (1 + 1e-9)
+            assert d * np.abs(dds).max() <= a * (1 + 1e-9)
+        # the fastest: one bound is tight (speed or acceleration)
+        assert max(max(d * V / v, d * A / a) for d, v, a in b) == pytest.approx(1.0)
+
+
+def test_a_long_move_cruises_at_the_speed_limit():
+    T, V, A = timing.segment_profile([(10.0, 1.0, 1.0)])
+    assert T == pytest.approx(10.0 / 1.0 + 1.0 / 1.0)  # d / v + v / a
+    assert 10.0 * V == pytest.approx(1.0)
+
+
+def test_nothing_moving_takes_the_minimum_segment():
+    T, V, A = timing.segment_profile([(0.0, 1.0, 1.0), (0.0, 0.5, 0.5)])
+    assert T == timing.MIN_SEGMENT_S
+    s, _, _ = timing.profile(np.array([0.0, T]), T, V, A)
+    assert s.tolist() == pytest.approx([0.0, 1.0])
+
+
+def test_drone_limits_come_from_the_model_with_documented_defaults(tmp_path):
+    sc = load_scenario("square_on_surface", "1")
+    assert all(d.max_speed == 1.0 and d.max_acceleration == 1.0 for d in sc.drones)
+    text = (open(sc.source).read().replace("model: standard, attachment: [-0.5, 0.5]",
+                                           "model: standard, max_speed: 0.2, attachment: [-0.5, 0.5]"))
+    (tmp_path / "s.yaml").write_text(text)
+    (tmp_path / "library.yaml").write_text(open(sc.source.replace("square_on_surface.yaml", "library.yaml")).read()
+                                           .replace("max_acceleration: 1.0\n", ""))
+    sc2 = load_scenario(str(tmp_path / "s.yaml"), "1")
+    assert sc2.drones[0].max_speed == 0.2 and sc2.drones[1].max_speed == 1.0
+    assert sc2.drones[0].max_acceleration == timing.DEFAULT_DRONE_MAX_ACCELERATION
+    (tmp_path / "s.yaml").write_text(text.replace("max_speed: 0.2", "max_speed: -1"))
+    with pytest.raises(ValueError, match=r"drones\[0\]\.max_speed: -1.0: must be > 0"):
+        load_scenario(str(tmp_path / "s.yaml"), "1")
+
+
+def test_object_limits_are_validated():
+    with pytest.raises(ValueError, match="timing.max_turn_rate: 0.0"):
+        timing.ObjectLimits(max_turn_rate=0.0)
+
+
+@pytest.fixture(scope="module")
+def timed():
+    return planned("square_on_surface", "2", "default", 0).document
+
+
+def test_plans_are_timed_by_their_slowest_mover(timed):
+    wps = timed["waypoints"]
+    limits = timing.ObjectLimits(**timed["request"]["timing"])
+    assert wps[0]["time"] == 0.0
+    assert timed["stats"]["duration_s"] == wps[-1]["time"]
+    for a, b in zip(wps, wps[1:]):
+        dt = b["time"] - a["time"]
+        bounds = timing.segment_bounds(a, b, timed["drones"], timed["object"]["com"], limits)
+        # no mover above its speed on average, and the fastest profile: one bound is tight
+        assert dt > 0
+        T, V, A = timing.segment_profile(bounds)
+        assert dt == pytest.approx(T, abs=2e-9)
+        for d, v, acc in bounds:
+            assert d / dt <= v + 1e-9
+    turns = [abs(timing.angle_step(a["object_pose"][2], b["object_pose"][2])) for a, b in zip(wps, wps[1:])]
+    assert max(turns) > 0.05  # the tipping plan turns: its time comes from the turn rate too
+    assert check.check_timing(timed) == []
+
+
+def test_check_catches_fast_drones_and_bad_times(timed):
+    fast = copy.deepcopy(timed)
+    for w in fast["waypoints"]:
+        w["time"] *= 0.5
+    errs = check.check_timing(fast)
+    assert any("faster than its limits allow" in e for e in errs)
+    back = copy.deepcopy(timed)
+    back["waypoints"][3]["time"] = back["waypoints"][2]["time"]
+    assert any("waypoint 2->3: time does not increase" in e for e in check.check_plan(back))
+    missing = copy.deepcopy(timed)
+    del missing["waypoints"][4]["time"]
+    assert check.check_timing(missing) == ["waypoint 4: no time (other waypoints have one)"]
+    untimed = copy.deepcopy(timed)
+    for w in untimed["waypoints"]:
+        del w["time"]
+    assert check.check_timing(untimed) == []
+    slow = copy.deepcopy(timed)
+    slow["drones"][0]["max_speed"] = 1e-3
+    assert any(e.startswith("waypoint 0->1: drone_0 moves") for e in check.check_timing(slow))
+    # the checker's rest-to-rest time is the profile's duration
+    for d, v, a in ((0.05, 1.0, 1.0), (3.0, 1.0, 1.0), (0.4, 0.5, 2.0)):
+        assert check.rest_to_rest_time(d, v, a) == pytest.approx(timing.segment_profile([(d, v, a)])[0])
