@@ -9,7 +9,7 @@ from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import feasibility, plan_io
+from . import drone_paths, feasibility, plan_io
 from .mechanics import Mechanics, total_thrust
 from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner
 from .qp import QPSolver
@@ -84,8 +84,13 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
 def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 0,
          time_limit: Optional[float] = None, start=None, goal=None, goal_radius: Optional[float] = None,
          progress: Optional[ProgressFn] = None, should_stop: Optional[Callable[[], bool]] = None,
-         qp_backend: Optional[str] = None, options: Optional[PlannerOptions] = None) -> PlanResult:
+         qp_backend: Optional[str] = None, options: Optional[PlannerOptions] = None,
+         smooth_drones: bool = True) -> PlanResult:
     """Plan one scenario variant (a name, a path or a Scenario) and return the documents.
+
+    With ``smooth_drones`` the drones' paths are pulled tight (drone_paths.smooth) where every
+    waypoint stays valid; the plan is re-checked (check.check_plan) and kept unsmoothed if the
+    smoothed one is not valid.
 
     Raises ScenarioError / ValueError for bad input (unknown scenario or
     planner, bad poses) and for a request refused before any search
@@ -107,8 +112,29 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop, started=started)
     waypoints = plan_io.build_waypoints(mech, result)
     request = {"w_r": opts.w_r, "seed": int(seed), "time_limit": time_limit}
-    doc = plan_io.build_document(sc, result, mech, opts.name, request, waypoints,
-                                 extra_stats=path_metrics(waypoints, sc))
+
+    def document(wps, extra):
+        return plan_io.build_document(sc, result, mech, opts.name, request, wps,
+                                      extra_stats={**path_metrics(wps, sc), **extra})
+    if not waypoints:
+        doc = document(waypoints, {})
+    else:
+        drones = plan_io.drone_entries(sc)
+        before = drone_paths.measure(waypoints, drones)
+        extra = {"drone_path_length_unsmoothed": float(sum(before.length)),
+                 "drone_reversals_unsmoothed": int(sum(before.reversals))}
+        doc = None
+        if smooth_drones:
+            from .check import check_plan
+            smoothed = drone_paths.smooth(mech, waypoints, plan_io.waypoint_dict, result.max_drone_jump)
+            moved = any(a is not b for a, b in zip(smoothed, waypoints))
+            after = drone_paths.measure(smoothed, drones, before.shortest)
+            doc = document(smoothed, {**after.as_stats(), **extra, "drone_smoothing": "smoothed"})
+            if moved and check_plan(doc):
+                doc = None
+                extra["drone_smoothing"] = "kept unsmoothed (the smoothed plan did not pass the check)"
+        if doc is None:
+            doc = document(waypoints, {**before.as_stats(), **extra})
     return PlanResult(sc, result.success, result.reason, doc, plan_io.tree_document(sc, result), result)
 
 

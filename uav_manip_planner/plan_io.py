@@ -107,9 +107,7 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
         "object": {"mass": scenario.obj.mass, "com": _r(scenario.obj.com), "inertia": scenario.obj.inertia,
                    "friction": scenario.obj.friction,
                    "polygons": [_r(p) for p in scenario.obj.polygons]},
-        "drones": [{"name": d.name, "mass": d.mass, "max_thrust": d.max_thrust, "max_tilt": d.max_tilt,
-                    "cable_length": d.cable_length, "attachment": _r(d.attachment), "radius": d.radius,
-                    "max_speed": d.max_speed, "max_acceleration": d.max_acceleration} for d in scenario.drones],
+        "drones": drone_entries(scenario),
         "environment": [{"name": s.name, "friction": s.friction, "vertices": _r(s.vertices)}
                         for s in scenario.environment],
         "waypoints": waypoints,
@@ -118,6 +116,13 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
     if waypoints:
         stats["duration_s"] = waypoints[-1]["time"]
     return doc
+
+
+def drone_entries(scenario: Scenario) -> List[Dict[str, Any]]:
+    """The plan document's ``drones``: each drone model and its attachment (body frame)."""
+    return [{"name": d.name, "mass": d.mass, "max_thrust": d.max_thrust, "max_tilt": d.max_tilt,
+             "cable_length": d.cable_length, "attachment": _r(d.attachment), "radius": d.radius,
+             "max_speed": d.max_speed, "max_acceleration": d.max_acceleration} for d in scenario.drones]
 
 
 def tree_document(scenario: Scenario, result: TreeResult) -> dict:
@@ -148,9 +153,13 @@ def summary_text(doc: dict) -> str:
         f"QP solves: {s['qp_solves']}"
         + (f"  ({1e6 * s['qp_time_s'] / s['qp_solves']:.1f} us each)" if s.get("qp_solves") else ""),
     ]
-    for k in ("effort", "drone_path_length", "max_drone_jump", "duration_s"):
+    for k in ("effort", "drone_path_length", "drone_path_shortest", "drone_path_ratio", "drone_reversals",
+              "drone_path_length_unsmoothed", "drone_reversals_unsmoothed", "max_drone_jump", "duration_s"):
         if k in s:
-            lines.append(f"{k.replace('_', ' ')}: {s[k]:.4f}")
+            lines.append(f"{k.replace('_', ' ')}: {s[k]:.4f}" if isinstance(s[k], float) else
+                         f"{k.replace('_', ' ')}: {s[k]}")
+    if "drone_smoothing" in s:
+        lines.append(f"drone smoothing: {s['drone_smoothing']}")
     if doc["waypoints"]:
         lines.append("waypoints (time | object pose | modes):")
         for k, w in enumerate(doc["waypoints"]):

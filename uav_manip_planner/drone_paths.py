@@ -1,0 +1,206 @@
+"""Drone paths of a plan: how far they are from the shortest, their back-and-forth, and a smoothing pass.
+
+Measures (per drone j, over the plan's waypoints):
+
+- ``length``: the drone's polyline length;
+- ``shortest``: the shortest polyline a drone on a cable of its length could
+  fly past the same object poses with the same cable modes: each position
+  cable_length from the attachment point at that waypoint's pose where the
+  cable is strained, within it where it is loose (forces and limits ignored;
+  the shortest near the plan's own path, by projected gradient);
+- ``reversals``: direction reversals, consecutive moves of at least
+  ``REVERSAL_MIN_MOVE`` whose directions differ by more than 90 degrees.
+
+The smoothing pass (``smooth``) pulls each waypoint's drones towards the
+midpoint of their neighbours' positions (a string pulled tight), keeping
+every waypoint an equilibrium of the same contact modes: the forces are
+re-solved within the waypoint's modes with the cables pointing as close as
+they can at the pulled positions (``Mechanics.solve_forces_towards``, (3.21)
+with that objective and the constraints (3.17)-(3.20)); the drones follow by
+the inverse configuration (3.16) and thrust (3.15) within the limits of
+3.2.3; a drone on a loose cable flies to the pulled position when it is
+within cable length and free. A change is kept only when it shortens the
+drones' two moves around the waypoint and no drone moves more than
+``max_jump`` between waypoints. Quasi-dynamic waypoints keep their forces.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from .mechanics import Mechanics, drone_jump
+from .se2 import rotation
+
+REVERSAL_MIN_MOVE = 0.01
+"""m: shorter moves neither count as a reversal nor separate two moves that reverse."""
+SWEEPS = 4
+SHORTEST_EPS = (0.1, 0.01, 0.001)
+SHORTEST_ITERATIONS = 100
+_GAIN = 1e-6
+
+
+@dataclass
+class DronePathStats:
+    """Length, shortest length through the same object poses, and reversals of each drone's path."""
+    length: List[float]
+    shortest: List[float]
+    reversals: List[int]
+
+    def as_stats(self) -> Dict[str, float]:
+        """The plan's stats entries: totals over the drones and the ratio of the totals."""
+        total, best = float(sum(self.length)), float(sum(self.shortest))
+        return {"drone_path_length": total, "drone_path_shortest": best,
+                "drone_path_ratio": total / best if best > 1e-9 else 1.0,
+                "drone_reversals": int(sum(self.reversals))}
+
+
+def attachment_points(waypoints: List[dict], drones: List[dict]) -> np.ndarray:
+    """(n_waypoints, n_drones, 2): each drone's attachment point in the world at every waypoint."""
+    out = np.zeros((len(waypoints), len(drones), 2))
+    for k, w in enumerate(waypoints):
+        q = w["object_pose"]
+        r = rotation(q[2])
+        for j, d in enumerate(drones):
+            out[k, j] = np.asarray(q[:2]) + r @ np.asarray(d["attachment"], float)
+    return out
+
+
+def reversals(path: np.ndarray, min_move: float = REVERSAL_MIN_MOVE) -> int:
+    """Direction reversals of a polyline: consecutive moves (of at least min_move) turning by > 90 deg."""
+    moves = [m for m in np.diff(np.asarray(path, float), axis=0) if np.linalg.norm(m) >= min_move]
+    return int(sum(1 for a, b in zip(moves, moves[1:]) if float(a @ b) < 0.0))
+
+
+def polyline_length(path: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(np.asarray(path, float), axis=0), axis=1).sum())
+
+
+def shortest_through_discs(centres: np.ndarray, radius: float, guess: Optional[np.ndarray] = None,
+                           on_circle: Optional[np.ndarray] = None) -> float:
+    """Length of the shortest polyline p_0 -> ... -> p_{n-1} with |p_k - centre_k| <= radius, and
+    = radius where ``on_circle[k]`` (a strained cable).
+
+    Discs only: a convex problem; with circles the same method finds the shortest near the guess.
+    Accelerated projected gradient (FISTA) on the lengths smoothed by eps,
+    sum sqrt(|p_{k+1} - p_k|^2 + eps^2), whose gradient is 4 / eps Lipschitz, with eps going from
+    0.1 m to 1 mm (each stage from the last); the projection onto a disc is exact. Returns the exact
+    length of the polyline found (feasible, so never below the minimum; within a few mm of it),
+    and never more than the guess's (points within their discs; default the centres)."""
+    c = np.asarray(centres, float)
+    if len(c) < 2:
+        return 0.0
+    x = (np.asarray(guess, float) if guess is not None else c).copy()
+
+    def project(p):
+        r = p - c
+        n = np.sqrt((r * r).sum(axis=1))
+        scale = radius / np.maximum(n, 1e-300)
+        if on_circle is None:
+            scale = np.minimum(1.0, scale)
+        else:
+            scale = np.where(on_circle, scale, np.minimum(1.0, scale))
+        return c + r * scale[:, None]
+
+    def exact(p):
+        d = np.diff(p, axis=0)
+        return float(np.sqrt((d * d).sum(axis=1)).sum())
+
+    best = exact(x)
+    for eps in SHORTEST_EPS:
+        step = eps / 4.0
+        y, x_prev, t = x.copy(), x.copy(), 1.0
+        for _ in range(SHORTEST_ITERATIONS):
+            d = np.diff(y, axis=0)
+            u = d / np.sqrt((d * d).sum(axis=1) + eps * eps)[:, None]
+            g = np.zeros_like(y)
+            g[:-1] -= u
+            g[1:] += u
+            x = project(y - step * g)
+            t_next = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * t * t))
+            y = x + ((t - 1.0) / t_next) * (x - x_prev)
+            x_prev, t = x, t_next
+    return min(best, exact(x))
+
+
+def _cable_mode(w: dict, j: int) -> str:
+    return next((c["mode"] for c in w["contacts"] if c["type"] == "attachment" and c["drone"] == j), "loose")
+
+
+def measure(waypoints: List[dict], drones: List[dict], shortest: Optional[List[float]] = None) -> DronePathStats:
+    """DronePathStats of a plan's waypoints (``drones``: the plan document's drone entries); ``shortest``
+    when known (it depends only on the object poses and cable modes)."""
+    if not waypoints:
+        return DronePathStats([], [], [])
+    pos = np.array([w["drone_positions"] for w in waypoints], float)
+    att = attachment_points(waypoints, drones)
+    lengths, best, rev = [], [], []
+    for j, d in enumerate(drones):
+        lengths.append(polyline_length(pos[:, j]))
+        if shortest is not None:
+            best.append(shortest[j])
+        else:
+            strained = np.array([_cable_mode(w, j) == "strained" for w in waypoints])
+            best.append(min(lengths[-1], shortest_through_discs(att[:, j], d["cable_length"], guess=pos[:, j],
+                                                                on_circle=strained)))
+        rev.append(reversals(pos[:, j]))
+    return DronePathStats(lengths, best, rev)
+
+
+def _local_length(pos: np.ndarray, k: int, p: np.ndarray) -> float:
+    """The drones' summed moves into and out of waypoint k if they were at p there."""
+    total = 0.0
+    if k > 0:
+        total += float(np.linalg.norm(p - pos[k - 1], axis=1).sum())
+    if k + 1 < len(pos):
+        total += float(np.linalg.norm(pos[k + 1] - p, axis=1).sum())
+    return total
+
+
+def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: float = math.inf,
+           sweeps: int = SWEEPS) -> List[dict]:
+    """The waypoints with the drones' paths pulled tight (module docstring); a new list, whose
+    unchanged waypoints are the given dicts themselves (the changed ones are new).
+
+    ``waypoint_dict(mech, state, modes, lam, drone_state)`` builds a waypoint
+    (plan_io.waypoint_dict)."""
+    out = list(waypoints)
+    n = len(out)
+    if n < 2:
+        return out
+    pos = np.array([w["drone_positions"] for w in out], float)
+    for _ in range(sweeps):
+        changed = False
+        for k in range(n):
+            w = out[k]
+            if "quasi_dynamic" in w:
+                continue
+            neighbours = [pos[i] for i in (k - 1, k + 1) if 0 <= i < n]
+            target = sum(neighbours) / len(neighbours)
+            st = mech.state(np.asarray(w["object_pose"], float))
+            modes = tuple(c["mode"] for c in w["contacts"])
+            if len(modes) != len(st.env) + len(st.att):
+                continue  # the contacts at this pose are not those the waypoint lists
+            q = st.q
+            attach = [q[:2] + rotation(q[2]) @ c.point for c in st.att]
+            dirs = np.array([(t - a) / max(1e-12, float(np.linalg.norm(t - a))) for t, a in zip(target, attach)])
+            lam = mech.solve_forces_towards(st, modes, dirs)
+            if lam is None:
+                continue
+            ds = mech.drones(st, modes, lam, target)
+            if not ds.valid:
+                continue
+            if any(drone_jump(pos[i], ds.positions) > max_jump for i in (k - 1, k + 1) if 0 <= i < n):
+                continue
+            if _local_length(pos, k, ds.positions) < _local_length(pos, k, pos[k]) - _GAIN:
+                new = waypoint_dict(mech, st, modes, lam, ds)
+                for key, value in w.items():
+                    new.setdefault(key, value)
+                out[k] = new
+                pos[k] = ds.positions
+                changed = True
+        if not changed:
+            break
+    return out
