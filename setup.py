@@ -29,6 +29,7 @@ setup(
         "console_scripts": [
             "uav-manip-plan = uav_manip_planner.cli:main",
             "uav-manip-bench = uav_manip_planner.benchmark:main",
+            "uav-manip-fly = uav_manip_planner.fly_cli:main",
             "planner_node = uav_manip_planner.ros.planner_node:main",
             "scenario_publisher = uav_manip_planner.ros.scenario_publisher:main",
             "plan_client = uav_manip_planner.ros.plan_client:main",

@@ -18,8 +18,8 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
   .venv/bin/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
   # setup.cfg puts the package's executables under lib/uav_manip_planner (where
-  # `ros2 run` looks); the two command-line tools also go on the venv's PATH.
-  for exe in uav-manip-plan uav-manip-bench; do
+  # `ros2 run` looks); the command-line tools also go on the venv's PATH.
+  for exe in uav-manip-plan uav-manip-bench uav-manip-fly; do
     ln -sf "../lib/uav_manip_planner/$exe" ".venv/bin/$exe"
   done
   # the ROS wheels' CMake files name their build machine's include folders: point them

@@ -69,12 +69,25 @@ def run_one(job: dict) -> dict:
     write_json(path, r.document)
     s = r.document["stats"]
     violations = check_plan(r.document)
-    return {"scenario": job["scenario"], "variant": job["variant"], "planner": job["planner"], "seed": job["seed"],
+    flown = {}
+    if r.success and job.get("fly", True):
+        from .flight import fly
+        f = fly(r.document)
+        flown = {"flight_success": f.success, "flight_goal_reached": f.goal_reached,
+                 "flight_max_pose_error": f.max_pose_error, "flight_final_pose_error": f.final_pose_error,
+                 "flight_max_drone_error": f.max_drone_error, "flight_slack_events": f.slack_events,
+                 "flight_unplanned_contacts": f.unplanned_contacts, "flight_cpu_s": f.cpu_time_s,
+                 "flight_reason": f.reason}
+    return {**flown, "scenario": job["scenario"], "variant": job["variant"], "planner": job["planner"], "seed": job["seed"],
             "expect": expect, "refused": False, "success": r.success, "reason": r.reason, "planning_time_s": s["planning_time_s"], "wall_time_s": wall,
             "tree_nodes": s["tree_nodes"], "path_nodes": s["path_nodes"], "sampled_nodes": s["sampled_nodes"],
             "min_goal_distance": s["min_goal_distance"], "qp_solves": s["qp_solves"], "qp_time_s": s["qp_time_s"],
             "effort": s.get("effort"), "drone_path_length": s.get("drone_path_length"),
-            "max_drone_jump": s.get("max_drone_jump"), "valid": not violations,
+            "max_drone_jump": s.get("max_drone_jump"), "drone_path_shortest": s.get("drone_path_shortest"),
+            "drone_path_ratio": s.get("drone_path_ratio"), "drone_reversals": s.get("drone_reversals"),
+            "drone_reversals_unsmoothed": s.get("drone_reversals_unsmoothed"),
+            "drone_path_length_unsmoothed": s.get("drone_path_length_unsmoothed"), "duration_s": s.get("duration_s"),
+            "valid": not violations,
             "violations": violations[:5], "plan_file": os.path.relpath(path, job["out"]),
             "cpu_time_s": cpu, "bare_qp_s": unit}
 
@@ -179,6 +192,33 @@ def summarize(rows: List[dict], planners: List[str]) -> str:
             out.append(f"| {k[0]} | {k[1]} | {p} | {len(ok)}/{len(rs)} | {_fmt(_pct(rs, 'planning_time_s', 50))} | "
                        f"{_fmt(_pct(rs, 'planning_time_s', 90))} | {_fmt(qps / len(rs), 4)} | {_fmt(us)} | {speed} | "
                        f"{_fmt(_mean(ok, 'effort'))} | {change} | {_fmt(_mean(ok, 'drone_path_length'))} |")
+    out += ["", "## Drone paths and flight", "",
+            "Over successful runs: drone path length (sum over drones) before and after the smoothing pass, the",
+            "shortest through the same object poses (docs/decisions.md), their ratio, direction reversals before and",
+            "after; the timed plan's duration; the flight check (docs/flight.md): plans flown to within the goal",
+            "radius, plans that pass it (also within the tracking and thrust-correction limits), median max and",
+            "final object pose error (3.9), mean slack events and contacts the plan did not have, mean CPU per flight.",
+            ""]
+    out.append("| scenario | variant | planner | drone path [m] (unsmoothed) | shortest [m] | ratio | reversals "
+               "(unsmoothed) | duration [s] | flown to goal | flight passed | max pose error | final pose error | "
+               "slack events | unplanned contacts | flight CPU [s] |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for k in keys:
+        for p in planners:
+            ok = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p and r["success"]]
+            if not ok:
+                continue
+            fl = [r for r in ok if r.get("flight_success") is not None]
+            med = lambda key: _fmt(statistics.median([r[key] for r in fl])) if fl else "-"  # noqa: E731
+            out.append(f"| {k[0]} | {k[1]} | {p} | {_fmt(_mean(ok, 'drone_path_length'))} "
+                       f"({_fmt(_mean(ok, 'drone_path_length_unsmoothed'))}) | {_fmt(_mean(ok, 'drone_path_shortest'))} | "
+                       f"{_fmt(_mean(ok, 'drone_path_ratio'))} | {_fmt(_mean(ok, 'drone_reversals'))} "
+                       f"({_fmt(_mean(ok, 'drone_reversals_unsmoothed'))}) | {_fmt(_mean(ok, 'duration_s'))} | "
+                       f"{sum(bool(r['flight_goal_reached']) for r in fl)}/{len(fl)} | "
+                       f"{sum(bool(r['flight_success']) for r in fl)}/{len(fl)} | {med('flight_max_pose_error')} | "
+                       f"{med('flight_final_pose_error')} | {_fmt(_mean(fl, 'flight_slack_events')) if fl else '-'} | "
+                       f"{_fmt(_mean(fl, 'flight_unplanned_contacts')) if fl else '-'} | "
+                       f"{_fmt(_mean(fl, 'flight_cpu_s')) if fl else '-'} |")
     return "\n".join(out) + "\n" + refusals(rows)
 
 

@@ -80,6 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
     p.add_argument("--live", nargs="?", type=_port, const=8765, default=None, metavar="PORT",
                    help="serve the run over the Foxglove WebSocket protocol on 127.0.0.1 (default port 8765)")
+    p.add_argument("--fly", action="store_true",
+                   help="fly the plan in the physics flight check (as uav-manip-fly; docs/flight.md)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
@@ -184,6 +186,10 @@ def _main(argv: Optional[List[str]] = None) -> int:
     except (OSError, ValueError) as e:  # the folder became unusable while planning
         print(f"{PROG}: error: cannot write the results to {out}: {e}", file=sys.stderr)
         status = 2
+    if args.fly and result.success and status != 2:
+        from .fly_cli import fly_and_write
+        flown = fly_and_write(result.document, out, result.tree, record=not args.no_mcap)
+        print(f"flight {'passed' if flown.success else 'failed'}: {flown.reason}", file=sys.stderr)
     if live is not None:
         live.publish_plan(result.document, result.tree)
     s = result.document["stats"]
