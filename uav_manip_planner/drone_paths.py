@@ -12,11 +12,14 @@ Measures (per drone j, over the plan's waypoints):
   ``REVERSAL_MIN_MOVE`` whose directions differ by more than 90 degrees.
 
 The smoothing pass (``smooth``) pulls each waypoint's drones towards the
-midpoint of their neighbours' positions (a string pulled tight), keeping
+midpoint of their neighbours' positions (a string pulled tight; the first
+and the last waypoint, the start and the goal's hold, stay), keeping
 every waypoint an equilibrium of the same contact modes: the forces are
-re-solved within the waypoint's modes with the cables pointing as close as
-they can at the pulled positions (``Mechanics.solve_forces_towards``, (3.21)
-with that objective and the constraints (3.17)-(3.20)); the drones follow by
+re-solved within the waypoint's modes with each cable's force as close as
+they allow to its tension before, pointing at the pulled position
+(``forces_towards``, (3.21) with that objective and the constraints
+(3.17)-(3.20); keeping the tensions keeps the environment's share of the
+load, so a contact the plan presses stays pressed); the drones follow by
 the inverse configuration (3.16) and thrust (3.15) within the limits of
 3.2.3; a drone on a loose cable flies to the pulled position when it is
 within cable length and free. A change is kept only when it shortens the
@@ -31,7 +34,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from .mechanics import Mechanics, drone_jump
+from .mechanics import Mechanics, PoseState, Modes, cable_force_maps, drone_jump, force_constraints
 from .se2 import rotation
 
 REVERSAL_MIN_MOVE = 0.01
@@ -149,6 +152,21 @@ def measure(waypoints: List[dict], drones: List[dict], shortest: Optional[List[f
     return DronePathStats(lengths, best, rev)
 
 
+def forces_towards(mech: Mechanics, state: PoseState, modes: Modes, targets: np.ndarray,
+                   eps: float = 1e-6) -> Optional[np.ndarray]:
+    """(3.21) with the cable forces as close as the modes allow to the given world forces, one per
+    drone (a loose cable's is zero by its mode): min sum_j |f_j - c_j|^2 + eps |lambda|^2 under the
+    constraints (3.17)-(3.20) of the modes, f_j = S_j lambda the cable force of drone j."""
+    A, b, C, l = force_constraints(state, modes)
+    n = A.shape[1]
+    H = 2.0 * eps * np.eye(n)
+    g = np.zeros(n)
+    for S, c in zip(cable_force_maps(state), targets):
+        H += 2.0 * S.T @ S
+        g -= 2.0 * S.T @ np.asarray(c, float)
+    return mech.solver.solve(H, g, A, b, C, l)
+
+
 def _local_length(pos: np.ndarray, k: int, p: np.ndarray) -> float:
     """The drones' summed moves into and out of waypoint k if they were at p there."""
     total = 0.0
@@ -173,20 +191,21 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
     pos = np.array([w["drone_positions"] for w in out], float)
     for _ in range(sweeps):
         changed = False
-        for k in range(n):
+        for k in range(1, n - 1):  # the start and the goal's hold stay as planned
             w = out[k]
             if "quasi_dynamic" in w:
                 continue
-            neighbours = [pos[i] for i in (k - 1, k + 1) if 0 <= i < n]
-            target = sum(neighbours) / len(neighbours)
+            target = 0.5 * (pos[k - 1] + pos[k + 1])
             st = mech.state(np.asarray(w["object_pose"], float))
             modes = tuple(c["mode"] for c in w["contacts"])
             if len(modes) != len(st.env) + len(st.att):
                 continue  # the contacts at this pose are not those the waypoint lists
             q = st.q
             attach = [q[:2] + rotation(q[2]) @ c.point for c in st.att]
-            dirs = np.array([(t - a) / max(1e-12, float(np.linalg.norm(t - a))) for t, a in zip(target, attach)])
-            lam = mech.solve_forces_towards(st, modes, dirs)
+            tension = [float(np.linalg.norm(c["force"])) for c in w["contacts"] if c["type"] == "attachment"]
+            wanted = np.array([f * (t - a) / max(1e-12, float(np.linalg.norm(t - a)))
+                               for f, t, a in zip(tension, target, attach)])
+            lam = forces_towards(mech, st, modes, wanted)
             if lam is None:
                 continue
             ds = mech.drones(st, modes, lam, target)
