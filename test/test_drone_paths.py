@@ -71,3 +71,23 @@ def test_a_smoothed_plan_that_fails_the_check_is_not_kept(monkeypatch):
     raw = api.plan("square_on_surface", "2", smooth_drones=False, **kw).document
     assert doc["stats"]["drone_smoothing"].startswith("kept unsmoothed")
     assert [w["drone_positions"] for w in doc["waypoints"]] == [w["drone_positions"] for w in raw["waypoints"]]
+
+
+def test_benchmark_reports_drone_paths_and_flights():
+    from uav_manip_planner.benchmark import summarize
+
+    def row(seed, goal, passed, err):
+        return {"scenario": "s", "variant": "1", "planner": "default", "seed": seed, "success": True,
+                "planning_time_s": 0.1, "tree_nodes": 10, "path_nodes": 5, "sampled_nodes": 3,
+                "min_goal_distance": 0.1, "valid": True, "qp_solves": 100, "qp_time_s": 0.004, "effort": 10.0,
+                "drone_path_length": 4.0, "drone_path_length_unsmoothed": 5.0, "drone_path_shortest": 2.0,
+                "drone_path_ratio": 2.0, "drone_reversals": 1, "drone_reversals_unsmoothed": 3, "duration_s": 20.0,
+                "flight_success": passed, "flight_goal_reached": goal, "flight_max_pose_error": err,
+                "flight_final_pose_error": err / 2, "flight_slack_events": 1, "flight_unplanned_contacts": 2,
+                "flight_cpu_s": 0.3}
+    rows = [row(0, True, True, 0.05), row(1, True, False, 0.2), row(2, False, False, 0.9)]
+    table = summarize(rows, ["default"]).split("## Drone paths and flight")[1]
+    line = next(l for l in table.splitlines() if l.startswith("| s | 1 | default |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[3:7] == ["4 (5)", "2", "2", "1 (3)"]
+    assert cells[8:11] == ["2/3", "1/3", "0.2"]  # flown to goal, passed, median max pose error
