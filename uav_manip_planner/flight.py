@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
 
 import numpy as np
@@ -291,6 +291,92 @@ def _planned_contacts(w: dict):
     return kept, listed
 
 
+class _Episodes:
+    """Events as episodes: a key (kind, ...) active at consecutive samples is one event, kept when it
+    lasted at least EVENT_MIN_S."""
+
+    def __init__(self):
+        self.open: Dict[tuple, list] = {}
+        self.events: List[FlightEvent] = []
+
+    def update(self, active: Dict[tuple, tuple], t: float) -> None:
+        """``active`` maps each key active at time t to (where, world point)."""
+        for key, (where, point) in active.items():
+            ev = self.open.get(key)
+            if ev is None:
+                self.open[key] = [t, t, where, [float(point[0]), float(point[1])]]
+            else:
+                ev[1] = t
+        for key in [k for k in self.open if k not in active]:
+            ev = self.open.pop(key)
+            if ev[1] - ev[0] >= EVENT_MIN_S:
+                self.events.append(FlightEvent(key[0], ev[0], ev[1] - ev[0], ev[2], ev[3]))
+
+    def close(self, t: float) -> List[FlightEvent]:
+        self.update({}, t)
+        return sorted(self.events, key=lambda e: e.time)
+
+
+def _controller_inputs(doc: dict, ref: Dict[str, np.ndarray], dt: float) -> Dict[str, Any]:
+    """Per step of the reference: each drone's cable force (3.15, the plan's thrust less the drone's
+    weight, plus its share of the object's mass times the reference acceleration of its centre of
+    mass), its weight plus mass times reference acceleration, and the reference position and
+    velocity of its attachment point; which cables the plan strains at each waypoint."""
+    drones = doc["drones"]
+    n_d = len(drones)
+    strained = np.array([[any(c["type"] == "attachment" and c["drone"] == j and c["mode"] == "strained"
+                              for c in w["contacts"]) for j in range(n_d)] for w in doc["waypoints"]],
+                        bool).reshape(len(doc["waypoints"]), n_d)
+    q = ref["object_pose"]
+    c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
+
+    def world(points):  # body-frame points (k, 2) at every reference pose: (n, k, 2)
+        points = np.asarray(points, float).reshape(-1, 2)
+        return q[:, None, :2] + np.stack([c[:, None] * points[None, :, 0] - s[:, None] * points[None, :, 1],
+                                          s[:, None] * points[None, :, 0] + c[:, None] * points[None, :, 1]], axis=2)
+    att_ref = world([d["attachment"] for d in drones])
+    com_acc = np.gradient(np.gradient(world(doc["object"]["com"])[:, 0], dt, axis=0), dt, axis=0)
+    pulling = strained[ref["segment"]]
+    shares = pulling / np.maximum(1, pulling.sum(axis=1))[:, None]
+    m_d = np.array([d["mass"] for d in drones], float)[None, :, None]
+    weight = np.zeros((1, n_d, 2))
+    weight[0, :, 1] = m_d[0, :, 0] * float(doc["gravity"])
+    cable = ref["thrusts"] - weight + float(doc["object"]["mass"]) * shares[:, :, None] * com_acc[:, None, :]
+    return {"cable": cable.tolist(), "own": (weight + m_d * ref["drone_accelerations"]).tolist(),
+            "attachment": att_ref.tolist(), "attachment_velocity": np.gradient(att_ref, dt, axis=0).tolist(),
+            "strained": strained.tolist()}
+
+
+def _contact_events(body, env_names: Dict[Any, str], kept, listed, active: Dict[tuple, tuple]) -> list:
+    """The object's contacts with the environment now, as (shape name, world point); adds to
+    ``active`` the unplanned contacts (not near any of ``listed``, object-frame points), lift-offs
+    (a ``kept`` contact, (point, mode), not touching) and slips (a kept fixed contact moving)."""
+    contacts = []
+
+    def collect(arb):
+        shape = next((s for s in arb.shapes if s in env_names), None)
+        if shape is None:
+            return
+        for cp in arb.contact_point_set.points:
+            p = cp.point_a if arb.shapes[0] is shape else cp.point_b
+            contacts.append((env_names[shape], np.array(tuple(p))))
+    body.each_arbiter(collect)
+    local = [(name, np.array(body.world_to_local(tuple(p)))) for name, p in contacts]
+    for name, lp in local:
+        if not any(np.linalg.norm(lp - c) <= CONTACT_TOL for c in listed):
+            active[("unplanned contact", name, _cell(lp))] = (name, body.local_to_world(tuple(lp)))
+    for cpt, mode in kept:
+        there = any(np.linalg.norm(p - cpt) <= CONTACT_TOL for _, p in local)
+        wpt = body.local_to_world(tuple(cpt))
+        if not there:
+            active[("lift-off", _cell(cpt))] = ("environment", wpt)
+        elif mode == "fixed":
+            v = body.velocity_at_world_point(wpt)
+            if math.hypot(v.x, v.y) > SLIP_SPEED:
+                active[("slip", _cell(cpt))] = ("environment", wpt)
+    return contacts
+
+
 def fly(doc: dict, options: FlightOptions = FlightOptions(), world: Optional[dict] = None) -> FlightReport:
     """Fly the plan document (timed by timing.py where it has no times) and return the report.
 
@@ -312,61 +398,23 @@ def fly(doc: dict, options: FlightOptions = FlightOptions(), world: Optional[dic
     every = max(1, int(round(options.rate_hz / options.sample_hz)))
     t_steps = np.arange(1, n_steps + 1) * dt  # the state after step i is at t_steps[i]
     ref = reference(doc, np.concatenate([[0.0], t_steps]))
-    strained = np.array([[any(c["type"] == "attachment" and c["drone"] == j and c["mode"] == "strained"
-                              for c in w["contacts"]) for j in range(n_d)] for w in wps], bool).reshape(len(wps), n_d)
-    # the object's reference at the attachment points (position, velocity) and its inertia, carried by
-    # the strained cables in equal shares
-    obj_ref = ref["object_pose"]
-    att_local = np.array([d["attachment"] for d in drones_doc], float)
-    c_r, s_r = np.cos(obj_ref[:, 2]), np.sin(obj_ref[:, 2])
-    att_ref = obj_ref[:, None, :2] + np.stack([c_r[:, None] * att_local[None, :, 0] - s_r[:, None] * att_local[None, :, 1],
-                                              s_r[:, None] * att_local[None, :, 0] + c_r[:, None] * att_local[None, :, 1]],
-                                             axis=2)
-    com = np.asarray(doc["object"]["com"], float)
-    com_ref = obj_ref[:, :2] + np.stack([c_r * com[0] - s_r * com[1], s_r * com[0] + c_r * com[1]], axis=1)
-    att_vel = np.gradient(att_ref, dt, axis=0)
-    com_acc = np.gradient(np.gradient(com_ref, dt, axis=0), dt, axis=0)
-    seg = ref["segment"]
-    pulling = strained[seg]
-    shares = pulling / np.maximum(1, pulling.sum(axis=1))[:, None]
-    m_d = np.array([d["mass"] for d in drones_doc], float)[None, :, None]
-    weight = np.zeros((1, n_d, 2))
-    weight[0, :, 1] = m_d[0, :, 0] * float(doc["gravity"])
-    # cable force (3.15): thrust less weight, plus the object's inertia share; the drone's own
-    # weight and inertia
-    fc = (ref["thrusts"] - weight + float(doc["object"]["mass"]) * shares[:, :, None] * com_acc[:, None, :]).tolist()
-    wa = (weight + m_d * ref["drone_accelerations"]).tolist()
+    inputs = _controller_inputs(doc, ref, dt)
+    fc, wa, ar, avr, strained = (inputs[k] for k in ("cable", "own", "attachment", "attachment_velocity",
+                                                      "strained"))
     pr, vr = ref["drone_positions"].tolist(), ref["drone_velocities"].tolist()
-    ar, avr = att_ref.tolist(), att_vel.tolist()
-    lengths = [float(d["cable_length"]) for d in drones_doc]
+    obj_ref, seg = ref["object_pose"], ref["segment"]
     space, body, bodies, joints, env_names = _world(world if world is not None else doc, options)
     kp, kd, ko, kod = options.kp, options.kd, options.ko, options.kod
     limits = [(float(d["max_thrust"]), float(d["max_tilt"])) for d in drones_doc]
     att_body = [tuple(d["attachment"]) for d in drones_doc]
-    strained = strained.tolist()
     planned = [_planned_contacts(w) for w in wps]
-
     samples: Dict[str, list] = {k: [] for k in ("t", "object_pose", "reference_pose", "drone_positions",
                                                 "reference_drones", "thrusts", "tensions", "pose_error",
                                                 "drone_error", "contacts", "feed_forward")}
     peak_thrust = [0.0] * n_d
     peak_tilt = [0.0] * n_d
-    open_events: Dict[tuple, list] = {}
-    events: List[FlightEvent] = []
+    episodes = _Episodes()
     w_r = float((doc.get("request") or {}).get("w_r", 1.0))
-
-    def update_events(active: Dict[tuple, tuple], t: float) -> None:
-        """Open, extend and close the event episodes: ``active`` maps a key (kind, ...) to (where, point)."""
-        for key, (where, point) in active.items():
-            ev = open_events.get(key)
-            if ev is None:
-                open_events[key] = [t, t, where, [float(point[0]), float(point[1])]]
-            else:
-                ev[1] = t
-        for key in [k for k in open_events if k not in active]:
-            ev = open_events.pop(key)
-            if ev[1] - ev[0] >= EVENT_MIN_S:
-                events.append(FlightEvent(key[0], ev[0], ev[1] - ev[0], ev[2], ev[3]))
 
     for i in range(n_steps):
         p_i, v_i, f_i, a_i, av_i, w_i = pr[i], vr[i], fc[i], ar[i], avr[i], wa[i]
@@ -387,72 +435,47 @@ def fly(doc: dict, options: FlightOptions = FlightOptions(), world: Optional[dic
         space.step(dt)
         for j, (fx, fy) in enumerate(thrusts_now):
             n = math.hypot(fx, fy)
-            if n > peak_thrust[j]:
-                peak_thrust[j] = n
-            tilt = math.atan2(abs(fx), fy) if n > 0 else 0.0
-            if tilt > peak_tilt[j]:
-                peak_tilt[j] = tilt
+            peak_thrust[j] = max(peak_thrust[j], n)
+            peak_tilt[j] = max(peak_tilt[j], math.atan2(abs(fx), fy) if n > 0 else 0.0)
         if (i + 1) % every and i + 1 != n_steps:
             continue
         t = float(t_steps[i])
         q = np.array([body.position.x, body.position.y, se2.wrap(body.angle)])
-        qr = obj_ref[i + 1]
         k_seg = int(seg[i + 1]) if t <= plan_end else len(wps) - 1
+        dpos = np.array([tuple(b.position) for b in bodies])
         samples["t"].append(t)
         samples["object_pose"].append(q)
-        samples["reference_pose"].append(qr)
-        samples["pose_error"].append(se2.distance(q, qr, w_r))
-        dpos = np.array([tuple(b.position) for b in bodies])
+        samples["reference_pose"].append(obj_ref[i + 1])
+        samples["pose_error"].append(se2.distance(q, obj_ref[i + 1], w_r))
         samples["drone_positions"].append(dpos)
         samples["reference_drones"].append(np.asarray(pr[i + 1]))
         samples["drone_error"].append(float(np.linalg.norm(dpos - np.asarray(pr[i + 1]), axis=1).max()))
         samples["thrusts"].append(np.array(thrusts_now))
         samples["feed_forward"].append(np.add(fc[i], wa[i]))
-        tensions = [abs(jt.impulse) / dt for jt in joints]
-        samples["tensions"].append(tensions)
+        samples["tensions"].append([abs(jt.impulse) / dt for jt in joints])
         active: Dict[tuple, tuple] = {}
-        for j, (b, jt) in enumerate(zip(bodies, joints)):
+        for j, b in enumerate(bodies):
             a_w = body.local_to_world(att_body[j])
-            gap = drones_doc[j]["cable_length"] - (b.position - a_w).length
-            if strained[k_seg][j] and gap > SLACK_TOL:
+            if strained[k_seg][j] and drones_doc[j]["cable_length"] - (b.position - a_w).length > SLACK_TOL:
                 active[("slack", j)] = (drones_doc[j]["name"], a_w)
-        contacts = []
-
-        def collect(arb):
-            shape = next((s for s in arb.shapes if s in env_names), None)
-            if shape is None:
-                return
-            for cp in arb.contact_point_set.points:
-                contacts.append((env_names[shape], np.array(tuple(cp.point_a)) if arb.shapes[0] is shape
-                                 else np.array(tuple(cp.point_b))))
-        body.each_arbiter(collect)
-        samples["contacts"].append(contacts)
         kept, listed = planned[k_seg]
         if k_seg + 1 < len(wps):
             listed = listed + planned[k_seg + 1][1]
-        local = [(name, np.array(body.world_to_local(tuple(p)))) for name, p in contacts]
-        for name, lp in local:
-            if not any(np.linalg.norm(lp - c) <= CONTACT_TOL for c in listed):
-                active[("unplanned contact", name, _cell(lp))] = (name, body.local_to_world(tuple(lp)))
-        for cpt, mode in kept:
-            there = [p for _, p in local if np.linalg.norm(p - cpt) <= CONTACT_TOL]
-            wpt = body.local_to_world(tuple(cpt))
-            if not there:
-                active[("lift-off", _cell(cpt))] = ("environment", wpt)
-            elif mode == "fixed":
-                v = body.velocity_at_world_point(wpt)
-                if math.hypot(v.x, v.y) > SLIP_SPEED:
-                    active[("slip", _cell(cpt))] = ("environment", wpt)
-        update_events(active, t)
+        samples["contacts"].append(_contact_events(body, env_names, kept, listed, active))
+        episodes.update(active, t)
     end_t = float(t_steps[-1]) if n_steps else 0.0
-    update_events({}, end_t)
-    events.sort(key=lambda e: e.time)
+    events = episodes.close(end_t)
     trace = {k: np.array(v, dtype=object if k == "contacts" else float) for k, v in samples.items()}
-    err = trace["pose_error"]
     final = np.array([body.position.x, body.position.y, se2.wrap(body.angle)])
-    goal = doc["request"]["goal"]
+    return _report(doc, options, trace, final, w_r, events, peak_thrust, peak_tilt, n_steps, end_t,
+                   time.process_time() - cpu0)
+
+
+def _report(doc, options, trace, final, w_r, events, peak_thrust, peak_tilt, n_steps, end_t, cpu) -> FlightReport:
+    """The numbers of a flight and its verdict (module docstring)."""
+    err = trace["pose_error"]
     radius = float(doc["request"]["goal_radius"])
-    goal_d = se2.distance(final, goal, w_r)
+    goal_d = se2.distance(final, doc["request"]["goal"], w_r)
     i_max = int(np.argmax(err))
     max_err, max_derr = float(err.max()), float(trace["drone_error"].max())
     correction = sustained_correction(trace["thrusts"], trace["feed_forward"], options.sample_hz)
@@ -470,7 +493,7 @@ def fly(doc: dict, options: FlightOptions = FlightOptions(), world: Optional[dic
                        f"{CORRECTION_WINDOW_S} s (limit {100 * options.max_correction:.0f}%)")
     return FlightReport(
         success=not reasons, reason="; ".join(reasons) or "flown to the goal within the tracking limits",
-        duration_s=end_t, steps=n_steps, cpu_time_s=time.process_time() - cpu0,
+        duration_s=end_t, steps=n_steps, cpu_time_s=cpu,
         max_pose_error=max_err, max_pose_error_time=float(trace["t"][i_max]), final_pose_error=float(err[-1]),
         max_correction=[float(c) for c in correction],
         goal_distance=goal_d, goal_radius=radius, goal_reached=goal_d < radius, max_drone_error=max_derr,
