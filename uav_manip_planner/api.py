@@ -15,6 +15,11 @@ from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_plan
 from .qp import QPSolver
 from .scenario import Scenario, ScenarioError, list_variants, load_scenario
 
+SMOOTH_BUDGET = 0.4
+"""Share of the time limit that must be left after the search for the drone smoothing and its re-check."""
+SMOOTH_MIN_S = 0.3
+"""s: at least this long must be left for them."""
+
 __all__ = ["plan", "PlanResult", "check_request", "write_outputs", "load_scenario", "list_variants",
            "planner_options", "ScenarioError"]
 
@@ -90,7 +95,9 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
 
     With ``smooth_drones`` the drones' paths are pulled tight (drone_paths.smooth) where every
     waypoint stays valid; the plan is re-checked (check.check_plan) and kept unsmoothed if the
-    smoothed one is not valid.
+    smoothed one is not valid. With a time limit, the smoothing and its re-check need SMOOTH_BUDGET
+    of it (at least SMOOTH_MIN_S) left after the search, else they are skipped
+    (``stats.drone_smoothing``), and stop changing waypoints when that share is all that is left.
 
     Raises ScenarioError / ValueError for bad input (unknown scenario or
     planner, bad poses) and for a request refused before any search
@@ -116,8 +123,14 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     def document(wps, extra):
         return plan_io.build_document(sc, result, mech, opts.name, request, wps,
                                       extra_stats={**path_metrics(wps, sc), **extra})
+    deadline = math.inf if time_limit is None else started + float(time_limit)
     if not waypoints:
         doc = document(waypoints, {})
+    elif deadline - time.perf_counter() < max(SMOOTH_BUDGET * float(time_limit or 0.0), SMOOTH_MIN_S):
+        # too little of the time limit left to smooth and re-check: the planner's drone paths
+        measured = drone_paths.measure(waypoints, plan_io.drone_entries(sc), with_shortest=False)
+        doc = document(waypoints, {**measured.as_stats(),
+                                   **({"drone_smoothing": "skipped (time limit)"} if smooth_drones else {})})
     else:
         drones = plan_io.drone_entries(sc)
         before = drone_paths.measure(waypoints, drones)
@@ -126,7 +139,8 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
         doc = None
         if smooth_drones:
             from .check import check_plan
-            smoothed = drone_paths.smooth(mech, waypoints, plan_io.waypoint_dict, result.max_drone_jump)
+            smoothed = drone_paths.smooth(mech, waypoints, plan_io.waypoint_dict, result.max_drone_jump,
+                                          deadline=deadline - SMOOTH_BUDGET * float(time_limit or 0.0))
             moved = any(a is not b for a, b in zip(smoothed, waypoints))
             after = drone_paths.measure(smoothed, drones, before.shortest)
             doc = document(smoothed, {**after.as_stats(), **extra, "drone_smoothing": "smoothed"})

@@ -29,6 +29,7 @@ drones' two moves around the waypoint and no drone moves more than
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Dict, List, Optional
 
@@ -53,11 +54,14 @@ class DronePathStats:
     reversals: List[int]
 
     def as_stats(self) -> Dict[str, float]:
-        """The plan's stats entries: totals over the drones and the ratio of the totals."""
-        total, best = float(sum(self.length)), float(sum(self.shortest))
-        return {"drone_path_length": total, "drone_path_shortest": best,
-                "drone_path_ratio": total / best if best > 1e-9 else 1.0,
-                "drone_reversals": int(sum(self.reversals))}
+        """The plan's stats entries: totals over the drones and the ratio of the totals (the last two
+        only when the shortest lengths were computed)."""
+        total = float(sum(self.length))
+        out = {"drone_path_length": total, "drone_reversals": int(sum(self.reversals))}
+        if self.shortest:
+            best = float(sum(self.shortest))
+            out.update(drone_path_shortest=best, drone_path_ratio=total / best if best > 1e-9 else 1.0)
+        return out
 
 
 def attachment_points(waypoints: List[dict], drones: List[dict]) -> np.ndarray:
@@ -132,9 +136,11 @@ def _cable_mode(w: dict, j: int) -> str:
     return next((c["mode"] for c in w["contacts"] if c["type"] == "attachment" and c["drone"] == j), "loose")
 
 
-def measure(waypoints: List[dict], drones: List[dict], shortest: Optional[List[float]] = None) -> DronePathStats:
+def measure(waypoints: List[dict], drones: List[dict], shortest: Optional[List[float]] = None,
+            with_shortest: bool = True) -> DronePathStats:
     """DronePathStats of a plan's waypoints (``drones``: the plan document's drone entries); ``shortest``
-    when known (it depends only on the object poses and cable modes)."""
+    when known (it depends only on the object poses and cable modes); without ``with_shortest`` the
+    shortest lengths are not computed (an empty list)."""
     if not waypoints:
         return DronePathStats([], [], [])
     pos = np.array([w["drone_positions"] for w in waypoints], float)
@@ -142,13 +148,15 @@ def measure(waypoints: List[dict], drones: List[dict], shortest: Optional[List[f
     lengths, best, rev = [], [], []
     for j, d in enumerate(drones):
         lengths.append(polyline_length(pos[:, j]))
+        rev.append(reversals(pos[:, j]))
+        if not with_shortest:
+            continue
         if shortest is not None:
             best.append(shortest[j])
         else:
             strained = np.array([_cable_mode(w, j) == "strained" for w in waypoints])
             best.append(min(lengths[-1], shortest_through_discs(att[:, j], d["cable_length"], guess=pos[:, j],
                                                                 on_circle=strained)))
-        rev.append(reversals(pos[:, j]))
     return DronePathStats(lengths, best, rev)
 
 
@@ -178,12 +186,12 @@ def _local_length(pos: np.ndarray, k: int, p: np.ndarray) -> float:
 
 
 def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: float = math.inf,
-           sweeps: int = SWEEPS) -> List[dict]:
+           sweeps: int = SWEEPS, deadline: float = math.inf) -> List[dict]:
     """The waypoints with the drones' paths pulled tight (module docstring); a new list, whose
     unchanged waypoints are the given dicts themselves (the changed ones are new).
 
     ``waypoint_dict(mech, state, modes, lam, drone_state)`` builds a waypoint
-    (plan_io.waypoint_dict)."""
+    (plan_io.waypoint_dict). No waypoint is changed after ``deadline`` (time.perf_counter())."""
     out = list(waypoints)
     n = len(out)
     if n < 2:
@@ -192,6 +200,8 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
     for _ in range(sweeps):
         changed = False
         for k in range(1, n - 1):  # the start and the goal's hold stay as planned
+            if time.perf_counter() > deadline:
+                return out
             w = out[k]
             if "quasi_dynamic" in w:
                 continue
