@@ -7,6 +7,8 @@ import sys
 
 from mcap.reader import make_reader
 
+from uav_manip_planner import messages
+
 BIN = os.path.join(sys.prefix, "bin")
 
 
@@ -34,7 +36,7 @@ def test_plan_and_fly_writes_the_flight_beside_the_plan(tmp_path):
     assert "scenario: square_on_surface" in summary and "flight: passed" in summary
     topics = _topics(out / "run.mcap")
     doc = json.loads((out / "plan.json").read_text())
-    assert topics["/plan/object_pose"] == len(doc["waypoints"])
+    assert topics[messages.topic(messages.OBJECT_POSE)] == len(doc["waypoints"])
     # the flight at 20 Hz over the plan's duration and the hold after it
     assert topics["/sim/object_pose"] >= 20 * doc["waypoints"][-1]["time"]
     for d in doc["drones"]:
@@ -55,7 +57,8 @@ def test_fly_exit_codes(tmp_path):
     assert not json.loads((tmp_path / "halved" / "flight.json").read_text())["success"]
     p = run("uav-manip-fly", str(out / "plan.json"))
     assert p.returncode == 0 and p.stdout.startswith("flight passed"), p.stdout + p.stderr
-    assert "/sim/state" in _topics(out / "run.mcap") and "/plan/tree" in _topics(out / "run.mcap")
+    assert "/sim/state" in _topics(out / "run.mcap")
+    assert messages.topic(messages.TREE_MARKERS) in _topics(out / "run.mcap")
     (tmp_path / "bad.json").write_text("{")
     p = run("uav-manip-fly", str(tmp_path / "bad.json"))
     assert p.returncode == 2 and "bad.json" in p.stderr

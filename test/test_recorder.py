@@ -42,6 +42,12 @@ START = messages.DEFAULT_START_NS
 STEP_NS = int(STEP * 1e9)
 
 
+def wp_ns(doc, k):
+    """Offset (ns) of waypoint k from the run's start: its "time" (timed plans), else k * STEP."""
+    t = doc["waypoints"][k].get("time") if doc["waypoints"] else None
+    return int(round(t * 1e9)) if t is not None else k * STEP_NS
+
+
 # ------------------------------------------------------------------------------------ fixtures
 
 @pytest.fixture(scope="module")
@@ -153,14 +159,14 @@ def test_foxglove_parsers_decode_every_message(runs, node_modules):
             if info["header_stamps_equal_log_times"] is not None:
                 assert info["header_stamps_equal_log_times"] is True, t.topic
         for topic in (T(messages.STATE_MARKERS), T(messages.OBJECT_POSE), messages.TOPIC_TF):
-            assert s["topics"][topic]["last_log_time"] == (START + (n - 1) * STEP_NS if n else None)
+            assert s["topics"][topic]["last_log_time"] == (START + wp_ns(doc, n - 1) if n else None)
         # the object path, decoded by Foxglove, is the document's poses through frames.py
         assert len(s["object_path"]) == n
         for k, (entry, wp) in enumerate(zip(s["object_path"], doc["waypoints"])):
             pos, quat = frames.pose_to_3d(wp["object_pose"])
             np.testing.assert_allclose(entry["position"], pos, atol=1e-12)
             np.testing.assert_allclose(entry["orientation"], quat, atol=1e-12)
-            assert entry["stamp"] == START + k * STEP_NS and entry["frame_id"] == "world"
+            assert entry["stamp"] == START + wp_ns(doc, k) and entry["frame_id"] == "world"
         assert len(s["object_poses"]) == n
         for got, wp in zip(s["object_poses"], doc["waypoints"]):
             np.testing.assert_allclose(got[:3], frames.point_to_3d(wp["object_pose"][:2]), atol=1e-12)
@@ -233,7 +239,7 @@ def test_python_readers_rosbag2_metadata_and_poses(runs):
         assert bag["version"] == 9 and bag["storage_identifier"] == "mcap" and bag["ros_distro"] == "jazzy"
         assert bag["message_count"] == len(decoded) == sum(counts.values())
         assert bag["starting_time"]["nanoseconds_since_epoch"] == START
-        assert bag["duration"]["nanoseconds"] == max(0, len(doc["waypoints"]) - 1) * STEP_NS
+        assert bag["duration"]["nanoseconds"] == (wp_ns(doc, len(doc["waypoints"]) - 1) if doc["waypoints"] else 0)
         assert bag["relative_file_paths"] == ["run.mcap"] and bag["files"][0]["path"] == "run.mcap"
         by_topic = {e["topic_metadata"]["name"]: e for e in bag["topics_with_message_count"]}
         assert {t: e["message_count"] for t, e in by_topic.items()} == counts
@@ -289,7 +295,7 @@ def test_tf_and_drone_trajectory_decoded_by_foxglove(runs, node_modules):
         wps, drones = doc["waypoints"], doc["drones"]
         assert len(s["tf"]) == len(wps), label
         for k, (entry, wp) in enumerate(zip(s["tf"], wps)):
-            assert entry["log_time"] == START + k * STEP_NS
+            assert entry["log_time"] == START + wp_ns(doc, k)
             by_child = {t["child"]: t for t in entry["transforms"]}
             assert set(by_child) == {"object"} | {d["name"] for d in drones}
             assert all(t["parent"] == "world" and t["stamp"] == entry["log_time"] for t in entry["transforms"])
@@ -317,7 +323,7 @@ def test_tf_and_drone_trajectory_decoded_by_foxglove(runs, node_modules):
                                    frames.point_to_3d(doc["request"]["goal"][:2]), atol=1e-12)
         traj = s["trajectory"]
         assert traj["joint_names"] == [d["name"] for d in drones]
-        assert [p["time_from_start"] for p in traj["points"]] == [k * STEP_NS for k in range(len(wps))]
+        assert [p["time_from_start"] for p in traj["points"]] == [wp_ns(doc, k) for k in range(len(wps))]
         for p, wp in zip(traj["points"], wps):
             np.testing.assert_allclose(p["translations"], [frames.point_to_3d(x) for x in wp["drone_positions"]],
                                        atol=1e-12)

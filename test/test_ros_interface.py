@@ -214,8 +214,9 @@ def test_launch_file_starts_the_installed_nodes_with_the_installed_config(ros_in
 # --------------------------------------------------------------------------- live topics == recorded topics
 
 def test_live_topics_equal_the_topics_of_the_nodes_recording(ros_env, tmp_path):
-    """A planner node (frame_id map, waypoint_period 0.2 s, record_dir) publishes the topics, types and stamps of
-    the bag it records; the per-waypoint topics are played at their stamps; the recording carries real stamps."""
+    """A planner node (frame_id map, waypoint_period 0.2 s for untimed plans, record_dir) publishes the topics,
+    types and stamps of the bag it records; the per-waypoint topics are played at their stamps (the waypoints'
+    times); the recording carries real stamps."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
@@ -239,7 +240,11 @@ def test_live_topics_equal_the_topics_of_the_nodes_recording(ros_env, tmp_path):
         n = len(path.poses)
         assert n > 1 and path.header.frame_id == "map"
         stamps = cv.path_stamps_from_msg(path)
-        assert before <= stamps[0] <= after and all(b - a == 200_000_000 for a, b in zip(stamps, stamps[1:]))
+        # timed plans: the stamps advance by the waypoints' times (the API's plan, config's seed 0)
+        times = [w["time"] for w in api.plan(SCENARIO, VARIANT, seed=0).document["waypoints"]]
+        assert len(times) == n
+        assert before <= stamps[0] <= after
+        assert all(abs((b - a) - 1e9 * (t1 - t0)) <= 2 for a, b, t0, t1 in zip(stamps, stamps[1:], times, times[1:]))
         # the live node's publishers (names and types) ...
         wanted = {t.topic: t.schema for t in messages.topics_of({"drones": [{"name": d.name} for d in sc.drones]},
                                                                  fqn)}
@@ -284,7 +289,7 @@ def test_live_topics_equal_the_topics_of_the_nodes_recording(ros_env, tmp_path):
         assert len(tf) == n and all({t.child_frame_id for t in m.transforms} == {"object", sc.drones[0].name}
                                     for m in tf)
         # the per-waypoint topics are played live at their stamps
-        assert client.spin_until(lambda: len(poses) >= n, 5.0 + n * 0.2), len(poses)
+        assert client.spin_until(lambda: len(poses) >= n, 5.0 + (stamps[-1] - stamps[0]) / 1e9), len(poses)
         assert [cv.time_to_ns(p.header.stamp) for p in poses[:n]] == stamps
     finally:
         client.close()

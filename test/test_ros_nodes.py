@@ -200,10 +200,11 @@ def test_plan_equals_python_api(planned, scenario):
     np.testing.assert_allclose(dth, 0.0, atol=1e-9)
     dpos = cv.path_from_msg(drone, "world")[:, :2]
     np.testing.assert_allclose(dpos, np.array([w["drone_positions"][0] for w in wps]), atol=1e-9, rtol=0)
-    # stamps: advancing by waypoint_period, identical for waypoint k of both paths
+    # stamps: advancing by the waypoints' times (timed plans), identical for waypoint k of both paths
     so, sd = cv.path_stamps_from_msg(obj), cv.path_stamps_from_msg(drone)
     assert so == sd
-    assert all(b - a == 100_000_000 for a, b in zip(so, so[1:]))
+    times = [w["time"] for w in wps]
+    assert all(abs((b - a) - 1e9 * (t1 - t0)) <= 2 for a, b, t0, t1 in zip(so, so[1:], times, times[1:]))
     assert all(ps.header.frame_id == "world" for ps in obj.poses + drone.poses)
 
 
