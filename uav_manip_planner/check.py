@@ -40,6 +40,14 @@ def _poly_world(poly, pose):
     return np.asarray(poly, float) @ _rot(pose[2]).T + np.asarray(pose[:2], float)
 
 
+def _near(points: np.ndarray, boxes: np.ndarray, pad: float = 0.0) -> np.ndarray:
+    """Indices of the boxes ((m, 4): x0, y0, x1, y1) that the bounding box of the points, grown by pad,
+    meets: only those shapes can overlap or come within pad of them."""
+    lo, hi = points.min(axis=0) - pad, points.max(axis=0) + pad
+    return np.flatnonzero((boxes[:, 0] <= hi[0]) & (boxes[:, 2] >= lo[0]) & (boxes[:, 1] <= hi[1]) &
+                          (boxes[:, 3] >= lo[1]))
+
+
 def penetration(a: np.ndarray, b: np.ndarray) -> float:
     """Overlap depth of two convex polygons by separating axes (0 when apart or touching)."""
     depth = math.inf
@@ -162,12 +170,13 @@ def _check_bodies(tag: str, w: dict, drones: list, env: list, env_names: list, p
     """The drone bodies at one waypoint: discs clear of the environment, the object and each other;
     taut cables neither crossing nor passing through anything."""
     errs = []
+    boxes = np.array([[*e.min(axis=0), *e.max(axis=0)] for e in env]).reshape(-1, 4)
     pos = np.asarray(w["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
     for j, d in enumerate(drones):
-        for e, name in zip(env, env_names):
-            if _disc_distance(pos[j], e) < radius[j] - GEOM_TOL:
-                errs.append(f"{tag}: {d['name']} (radius {radius[j]}) overlaps {name}")
+        for i in _near(pos[j:j + 1], boxes, radius[j]):
+            if _disc_distance(pos[j], env[i]) < radius[j] - GEOM_TOL:
+                errs.append(f"{tag}: {d['name']} (radius {radius[j]}) overlaps {env_names[i]}")
         if any(_disc_distance(pos[j], p) < radius[j] - GEOM_TOL for p in polys):
             errs.append(f"{tag}: {d['name']} (radius {radius[j]}) overlaps the object")
         for i in range(j):
@@ -182,9 +191,9 @@ def _check_bodies(tag: str, w: dict, drones: list, env: list, env_names: list, p
         for i, b in taut.items():
             if i < j and _cross(a, pos[j], b, pos[i]):
                 errs.append(f"{tag}: the cables of {drones[i]['name']} and {name} cross")
-        for e, ename in zip(env, env_names):
-            if _segment_depth(a, pos[j], e) > GEOM_TOL:
-                errs.append(f"{tag}: {name}'s cable passes through {ename}")
+        for i in _near(np.array([a, pos[j]]), boxes):
+            if _segment_depth(a, pos[j], env[i]) > GEOM_TOL:
+                errs.append(f"{tag}: {name}'s cable passes through {env_names[i]}")
         if any(_segment_depth(a, pos[j], p) > GEOM_TOL for p in polys):
             errs.append(f"{tag}: {name}'s cable passes through the object")
     return errs
@@ -281,6 +290,7 @@ def check_plan(doc: dict) -> List[str]:
     obj = doc["object"]
     drones = doc["drones"]
     env = [np.asarray(e["vertices"], float) for e in doc["environment"]]
+    boxes = np.array([[*e.min(axis=0), *e.max(axis=0)] for e in env]).reshape(-1, 4)
     max_pen = doc["max_penetration"]
     req = doc["request"]
     if np.linalg.norm(np.asarray(wps[0]["object_pose"]) - np.asarray(req["start"])) > 1e-6:
@@ -313,8 +323,8 @@ def check_plan(doc: dict) -> List[str]:
             errs.append(f"{tag}: not in equilibrium: force residual {F.round(8).tolist()}, moment {M:.2e}")
         polys = [_poly_world(p, q) for p in obj["polygons"]]
         for poly in polys:
-            for e_i, e in enumerate(env):
-                d = penetration(poly, e)
+            for e_i in _near(poly, boxes):
+                d = penetration(poly, env[e_i])
                 if d > max_pen + 1e-9:
                     errs.append(f"{tag}: object overlaps {doc['environment'][e_i]['name']} by {d:.4f} m")
         for c in w["contacts"]:
@@ -390,8 +400,8 @@ def check_plan(doc: dict) -> List[str]:
                 qi = _interp(q, q1, i / SUBSTEPS)
                 for poly in obj["polygons"]:
                     pw = _poly_world(poly, qi)
-                    for e_i, e in enumerate(env):
-                        d = penetration(pw, e)
+                    for e_i in _near(pw, boxes):
+                        d = penetration(pw, env[e_i])
                         if d > max_pen + 1e-9:
                             errs.append(f"{tag}->{k + 1}: object passes through {doc['environment'][e_i]['name']} "
                                         f"({d:.4f} m)")
