@@ -166,11 +166,12 @@ def _cross(a0, a1, b0, b1) -> bool:
     return d1 * d2 < 0 and d3 * d4 < 0
 
 
-def _check_bodies(tag: str, w: dict, drones: list, env: list, env_names: list, polys: list) -> List[str]:
-    """The drone bodies at one waypoint: discs clear of the environment, the object and each other;
-    taut cables neither crossing nor passing through anything."""
+def _check_bodies(tag: str, w: dict, drones: list, env: list, env_names: list, polys: list,
+                  boxes: np.ndarray) -> List[str]:
+    """The drone bodies at one waypoint: discs clear of the environment (``boxes``: the shapes'
+    bounding boxes), the object and each other; taut cables neither crossing nor passing through
+    anything."""
     errs = []
-    boxes = np.array([[*e.min(axis=0), *e.max(axis=0)] for e in env]).reshape(-1, 4)
     pos = np.asarray(w["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
     for j, d in enumerate(drones):
@@ -375,7 +376,7 @@ def check_plan(doc: dict) -> List[str]:
                     errs.append(f"{tag}: {dr['name']} thrust {tn:.3f} N above {dr['max_thrust']}")
                 if tn > 0 and math.acos(max(-1, min(1, T[1] / tn))) > dr["max_tilt"] + 1e-9:
                     errs.append(f"{tag}: {dr['name']} tilt above {dr['max_tilt']} rad")
-        errs += _check_bodies(tag, w, drones, env, [e["name"] for e in doc["environment"]], polys)
+        errs += _check_bodies(tag, w, drones, env, [e["name"] for e in doc["environment"]], polys, boxes)
         if k + 1 < len(wps):
             errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones)
             q1 = np.asarray(wps[k + 1]["object_pose"], float)
