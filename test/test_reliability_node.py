@@ -86,15 +86,24 @@ def spin_all(client, futures, timeout):
 
 # --------------------------------------------------------------------------- every request answered
 
+def _planner_with_client(ros_env, client, tmp_path, tag: str):
+    """A planner node ``/<tag>_planner`` of the test scenario and a deep-queued client of its ~/plan,
+    once the service is there (the node stopped again if it never comes)."""
+    node = NodeProcess(ros_env, "planner_node", _args(SCENARIO, VARIANT, "-r", f"__node:={tag}_planner"), tmp_path,
+                       tag)
+    cli = deep_client(client, f"/{tag}_planner/plan")
+    if not cli.wait_for_service(timeout_sec=20.0):
+        node.stop()
+        raise AssertionError(f"no service /{tag}_planner/plan")
+    return node, cli
+
+
 def test_30_simultaneous_valid_requests_all_answered(ros_env, client, tmp_path):
     """30 different valid requests at once: each answered, a plan or a prompt 'busy' refusal whose
     status says when to call again; then 30 identical ones at once: one search, 30 equal plans."""
     name = "/burst_planner"
-    node = NodeProcess(ros_env, "planner_node", _args(SCENARIO, VARIANT, "-r", "__node:=burst_planner"), tmp_path,
-                       "burst")
+    node, cli = _planner_with_client(ros_env, client, tmp_path, "burst")
     try:
-        cli = deep_client(client, f"{name}/plan")
-        assert cli.wait_for_service(timeout_sec=20.0)
         st = Statuses(client, name)
         sc = api.load_scenario(SCENARIO, VARIANT)
         reqs = [request(sc.start, sc.goal - np.array([0.02 * k, 0.0, 0.0])) for k in range(30)]
@@ -151,12 +160,8 @@ def _garbage(scenario, n, seed):
 def test_1000_garbage_requests_100_outstanding_all_answered_memory_flat(ros_env, client, tmp_path):
     """Three rounds of 1000 bad requests, at most 100 outstanding: every one answered (an empty plan),
     the node's memory flat between rounds, and a good request planned afterwards."""
-    name = "/flood_planner"
-    node = NodeProcess(ros_env, "planner_node", _args(SCENARIO, VARIANT, "-r", "__node:=flood_planner"), tmp_path,
-                       "flood")
+    node, cli = _planner_with_client(ros_env, client, tmp_path, "flood")
     try:
-        cli = deep_client(client, f"{name}/plan")
-        assert cli.wait_for_service(timeout_sec=20.0)
         sc = api.load_scenario(SCENARIO, VARIANT)
         rss, rates = [], []
         for rnd in range(3):
@@ -194,11 +199,8 @@ def test_request_tolerance_and_frame_bounded(ros_env, client, tmp_path):
     """A 3e38 tolerance is refused (not a one-waypoint 'goal reached'); a 5000-character frame id is
     refused with the frame clipped in the status and the log."""
     name = "/bounds_planner"
-    node = NodeProcess(ros_env, "planner_node", _args(SCENARIO, VARIANT, "-r", "__node:=bounds_planner"), tmp_path,
-                       "bounds")
+    node, cli = _planner_with_client(ros_env, client, tmp_path, "bounds")
     try:
-        cli = deep_client(client, f"{name}/plan")
-        assert cli.wait_for_service(timeout_sec=20.0)
         st = Statuses(client, name)
         sc = api.load_scenario(SCENARIO, VARIANT)
         huge = request(sc.start, sc.goal, tolerance=float(np.float32(3e38)))  # as float32 carries it
