@@ -7,7 +7,8 @@ import pytest
 from uav_manip_planner import api, se2
 from uav_manip_planner.check import check_plan
 from uav_manip_planner.contacts import Contact
-from uav_manip_planner.manifold_planner import _TOUCH, _carry_modes, _coarse_to_fine, _same_contact
+from uav_manip_planner.path_improvement import _coarse_to_fine
+from uav_manip_planner.steering import _TOUCH, _carry_modes, _same_contact
 from uav_manip_planner.mechanics import Mechanics, PoseState
 from uav_manip_planner.planner import PLANNERS, Node
 

@@ -128,7 +128,7 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               shortcut_events=True, level_landing=0.1, even_steps=True, lift_steer=True),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
-# step, the forces that give it the step's motion (manifold_planner.ManifoldRRT.quasi_dynamic_step).
+# step, the forces that give it the step's motion (steering.Steering.quasi_dynamic_step).
 PLANNERS["quasidynamic"] = PLANNERS["default"].with_overrides(name="quasidynamic", quasi_dynamic=True)
 
 

@@ -1,0 +1,315 @@
+"""What the default planner does to a found path (the report's 6.3).
+
+Mixed into manifold_planner.ManifoldRRT: the methods use its tree, its mechanics and its
+extension (steering.Steering.extend_along).
+
+- Goal from the contact events. Once a path is found, the contact events of
+  the tree near the goal (``event_radius`` goal radii) that cost less than
+  the path are extended towards the goal, the closest first, and so are the
+  events these extensions end on (at most ``event_goals`` extensions); the
+  path becomes the cheapest to any goal node.
+- Shortcuts. A stretch of the path is replaced by a direct extension when
+  that lands exactly on a later waypoint, every new waypoint valid, and costs
+  less.
+- Effort pass (``lighten``). Each edge of the path takes the forces of least
+  thrust that fit (the environment carries what it can), keeping poses and
+  environment modes.
+"""
+from __future__ import annotations
+
+import heapq
+import math
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import se2
+from . import mechanics as mc
+from .mechanics import PoseState
+from .planner import dijkstra_path
+from .steering import _touches_new
+
+_QUICK_PROBES = 3  # motion probes of a shortcut attempt before its first step is checked
+
+
+class PathImprovement:
+    """The goal from contact events, shortcuts and the effort pass of a found path."""
+
+    def improve_path(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
+        """The goal from the contact events near it, the shortcut pass, then the effort pass (6.3)."""
+        if self.opt.event_goals:
+            path = self._goal_from_events(path, deadline)
+        if self.opt.shortcut and len(path) >= 3:
+            path = self._shortcut(list(path), deadline)
+        if self.opt.lighten:
+            self._lighten(path)
+        return path
+
+    def _goal_from_events(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
+        """Once a path is found: goal extensions from the tree's contact events (nodes where the
+        contact set changed) within ``event_radius`` goal radii of the goal that cost less than
+        the path and have not been extended towards the goal yet, the closest to the goal first,
+        at most ``event_goals`` extensions; an event such an extension ends on (a landing) joins
+        the queue. The path is then the cheapest to any goal node (Dijkstra), never dearer than
+        before. The search stops at its first goal
+        node, and the greedy goal connection gives up where the goal distance grows on the way
+        (a square pivoted down a bump's edge turns away from the goal's angle), so the landing
+        such a pivot ends on may never have been extended towards the goal."""
+        bound = self.nodes[path[-1]].cost
+        reach = self.opt.event_radius * self.goal_radius
+
+        def events(ids) -> list:
+            """(goal distance, node) of the nodes among ids that qualify."""
+            out = []
+            for i in ids:
+                di, n = self.goal_distance(self.nodes[i].pose), self.nodes[i]
+                if di < reach and n.parent is not None and n.cost < bound and i not in self._goal_tried \
+                        and self._contact_count(i) != self._contact_count(n.parent):
+                    out.append((di, i))
+            return out
+        queue = events(int(i) for i in np.flatnonzero(se2.distances(self.poses, self.goal, self._goal_weight) < reach))
+        heapq.heapify(queue)
+        goals = [path[-1]]
+        for _ in range(self.opt.event_goals):
+            if not queue or deadline():
+                break
+            new = self.extend(heapq.heappop(queue)[1], self.goal, deadline)
+            goals += [k for k in new if self.is_goal(k)]
+            for item in events(new):  # a landing on the way is a contact event too
+                heapq.heappush(queue, item)
+        return dijkstra_path(self.nodes, 0, goals) if len(goals) > 1 else path
+
+    def _lighten(self, path: List[int]) -> None:
+        """Effort pass (6.3). The poses and environment modes of the path stay; the edge into each
+        waypoint keeps its forces or takes, for any attachment modes, the forces of least thrust
+        (mechanics.solve_forces_min_thrust) where its drones are valid and fly with less thrust.
+        The choice along the path is the one of least effort (thrust norms times the length of
+        each edge, the metric of path_metrics) plus ``switch_cost`` per attachment-mode change
+        between consecutive edges (no strained/loose flicker for a small gain, 6.4), in which
+        consecutive drone positions stay within max_drone_jump, the last waypoint's static hold
+        included: dynamic programming over the choices per edge. Quasi-dynamic edges and edges
+        the path runs backwards keep their forces."""
+        n = len(path)
+        if n < 2:
+            return
+        n_att = len(self.sc.drones)
+        options: List[list] = [[(None, None, None)]]  # per path index: (modes, lambda, drones)
+        length = [0.0]
+        for k in range(1, n):
+            node, before = self.nodes[path[k]], self.nodes[path[k - 1]]
+            options.append([(node.modes, node.forces, node.drones)])
+            length.append(se2.distance(before.pose, node.pose, self.opt.w_r))
+            if node.parent != path[k - 1] or node.motion is not None or node.modes is None:
+                continue
+            st = self.mech.state(before.pose)
+            prev = before.drones.positions if before.drones is not None else node.drones.positions
+            env = tuple(node.modes[:len(st.env)])
+            for att in self.mech.attachment_candidates(st, env):
+                lam = self.mech.solve_forces_min_thrust(st, env + att)
+                if lam is None:
+                    continue
+                ds = self.mech.drones(st, env + att, lam, prev)
+                if ds.valid and mc.total_thrust(ds.thrusts) < mc.total_thrust(node.drones.thrusts) - 1e-9:
+                    options[k].append((env + att, lam, ds))
+        hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
+
+        def step_cost(a, b) -> float:
+            """Cost of choice b after choice a; inf when the drones jump too far."""
+            (ma, _, da), (mb, _, db) = a, b
+            if da is not None and not self.mech.flight_ok(da.positions, db.positions, self.opt.max_drone_jump):
+                return math.inf
+            switches = 0 if ma is None else sum(x != y for x, y in zip(ma[-n_att:], mb[-n_att:]))
+            return self.opt.switch_cost * switches
+
+        # best[k][c]: (least cost of the edges up to k with choice c at k, the choice at k - 1)
+        best = [[(0.0, None)]]
+        for k in range(1, n):
+            row = []
+            for b in options[k]:
+                own = length[k] * mc.total_thrust(b[2].thrusts)
+                row.append(min(((best[k - 1][p][0] + step_cost(a, b) + own, p)
+                                for p, a in enumerate(options[k - 1])), default=(math.inf, None)))
+            best.append(row)
+        for c, (_, _, ds) in enumerate(options[-1]):
+            if self.mech.static_hold(hold_at_goal, ds.positions, self.opt.max_drone_jump) is None:
+                best[-1][c] = (math.inf, None)
+        c = min(range(len(options[-1])), key=lambda i: best[-1][i][0])
+        if best[-1][c][0] == math.inf:
+            return  # no choice fits: the path keeps its forces
+        for k in range(n - 1, 0, -1):
+            node = self.nodes[path[k]]
+            node.modes, node.forces, node.drones = options[k][c]
+            c = best[k][c][1]
+
+    def _shortcut(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
+        """From each waypoint i, try to land directly on a later waypoint j (in the order of
+        _shortcut_targets; from the air onto a pose at rest a little off level, by
+        _connect_level); keep the new stretch when it is cheaper."""
+        i = 0
+        budget = self.opt.shortcut_tries * len(path)
+        along, events = self._path_profile(path)
+        while i < len(path) - 2 and budget > 0 and not deadline():
+            for j in self._shortcut_targets(len(path), i, events):
+                if budget <= 0:
+                    break
+                if along[j] - along[i] < 1.05 * se2.distance(self.nodes[path[i]].pose, self.nodes[path[j]].pose,
+                                                             self.opt.w_r):
+                    continue  # already (nearly) straight: nothing to gain
+                budget -= 1
+                size = len(self.nodes)
+                bound = self.nodes[path[j]].cost - 1e-12  # the new stretch must cost less than the old
+                after = path[j + 1] if j + 1 < len(path) else None
+                new = self.connect(path[i], self.nodes[path[j]].pose, after, bound)
+                if new is None and self.opt.level_landing:
+                    new = self._connect_level(path[i], path[j], after, bound)
+                if new is not None and self.nodes[new[-1]].cost < bound:
+                    path = path[:i + 1] + self._splice(new, path[j]) + path[j + 1:]
+                    along, events = self._path_profile(path)
+                    break
+                self._truncate(size)  # a failed or dearer try leaves no trace in the tree
+            i += 1
+        return path
+
+    def _path_profile(self, path: List[int]) -> Tuple[np.ndarray, List[int]]:
+        """The path's length (3.9) up to each waypoint, and (with ``shortcut_events``) its contact
+        events: the waypoints where the contact count changes (a touch-down, a lift-off)."""
+        along = np.cumsum([0.0] + [se2.distance(self.nodes[a].pose, self.nodes[b].pose, self.opt.w_r)
+                                   for a, b in zip(path, path[1:])])
+        if not self.opt.shortcut_events:
+            return along, []
+        counts = [self._contact_count(k) for k in path]
+        return along, [k for k in range(1, len(path)) if counts[k] != counts[k - 1]]
+
+    @staticmethod
+    def _shortcut_targets(n: int, i: int, events: Sequence[int]) -> List[int]:
+        """Later waypoints of an n-waypoint path to try from waypoint i: the last, then the
+        contact events between (the latest first), then by halving the gap."""
+        halving, j = [], n - 1
+        while j > i + 1:
+            halving.append(j)
+            j = i + 1 + (j - i - 1) // 2
+        later = [k for k in reversed(events) if i + 1 < k < n - 1 and k not in halving]
+        return halving[:1] + later + halving[1:]
+
+    def _contact_count(self, i: int) -> int:
+        """The number of environment contacts at node i's pose."""
+        return len(self.mech.state(self.nodes[i].pose).env)
+
+    def _connect_level(self, a: int, b: int, after: Optional[int], max_cost: float) -> Optional[List[int]]:
+        """A shortcut from node a in the air onto node b at rest whose angle is within
+        ``level_landing`` of a's: one cable cannot turn the object in the air, and a pose that
+        rests "level" can be a little off level (a corner within the contact margin), or b is the
+        first waypoint of a tipping from a level rest. Land on b turned about its deepest contact
+        to a's angle, then turn about that contact onto b."""
+        qa, qb = self.nodes[a].pose, self.nodes[b].pose
+        turn = se2.angle_difference(qa[2], qb[2])
+        st_b = self.mech.state(qb)
+        if self.mech.state(qa).env or not st_b.env or turn == 0.0 or abs(turn) > self.opt.level_landing:
+            return None
+        pivot = qb[:2] + se2.rotation(qb[2]) @ max(st_b.env, key=lambda c: c.depth).point
+        landing = np.array([*(pivot + se2.rotation(turn) @ (qb[:2] - pivot)), qa[2]])
+        size = len(self.nodes)
+        first = self.connect(a, landing, None, max_cost)
+        rest = first and self.connect(first[-1], qb, after, max_cost)
+        if not rest:
+            self._truncate(size)
+            return None
+        return first + rest
+
+    def connect(self, a: int, target, after: Optional[int], max_cost: float = math.inf) -> Optional[List[int]]:
+        """Nodes of a direct extension from node a that lands exactly on pose target at a cost
+        below ``max_cost``, or None.
+
+        The drones at the landing may not jump to those of the next edge (from target to node
+        ``after``); without ``after`` (the path's end) they must allow the target's static hold
+        within that bound. The extension's travel is not capped by max_extension: the target and
+        the cost bound end it."""
+        st = self.mech.state(self.nodes[a].pose)
+        v_d = self.steer(st.q, target)
+        prev_att, prev_drones = self._edge_state(self.nodes[a], len(st.att))
+        if not self._straight_free(st, v_d, stop=_QUICK_PROBES):
+            return None  # the same motion for every mode: it touches or overlaps on the way
+        free = False  # the motion's geometry checked
+        admitted = mc.modes_admitting(st, v_d)
+        for env_modes in self.env_mode_list(st):
+            if not all(m in ok for m, ok in zip(env_modes, admitted)):
+                continue  # b is not straight along this mode's manifold
+            v_o = self.mech.solve_velocity(st, env_modes, v_d)
+            if v_o is None or self.twist_norm(v_o - v_d) > 1e-9:
+                continue
+            first = self.forces_for(st, env_modes, prev_att, prev_drones)
+            if not self.opt.quasi_dynamic:
+                if first is None:
+                    continue  # not even the first step can be held
+                q1 = se2.integrate(st.q, v_o, min(self.opt.vb_time, self._step_time(v_o)))
+                if self.check_validity(q1) is None:
+                    return None  # the same first pose for every mode, and no equilibrium there
+            if not free:
+                free = self._straight_free(st, v_d, start=_QUICK_PROBES)
+                if not free:
+                    return None  # the same motion for every mode: it touches or overlaps on the way
+            size = len(self.nodes)
+            added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True,
+                                      first=first, max_cost=max_cost, reach=math.inf,
+                                      even=self.opt.even_steps)
+            ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
+            if ok:
+                landing = self.nodes[added[-1]].drones.positions
+                if after is not None:
+                    ok = self.mech.flight_ok(landing, self.nodes[after].drones.positions, self.opt.max_drone_jump)
+                else:  # the goal: its static hold must follow from the new drones
+                    ok = self.mech.static_hold(self.mech.state(target), landing, self.opt.max_drone_jump) is not None
+            if ok:
+                return added
+            self._truncate(size)
+        return None
+
+    def _straight_free(self, st: PoseState, v, start: int = 0, stop: Optional[int] = None) -> bool:
+        """Whether the motion st.q exp(t v), 0 < t < vb_time, probed every ``collision_substep``
+        in the order of _coarse_to_fine (its probes start to stop), stays in the bounds,
+        within max_penetration and touches no contact that st does not have. A motion that fails
+        this cannot land on its end: the extension would stop at the overlap or the contact event."""
+        k = int(math.ceil(self.twist_norm(v) * self.opt.vb_time / self.opt.collision_substep))
+        for i in _coarse_to_fine(k)[start:stop]:
+            q = se2.integrate(st.q, v, self.opt.vb_time * i / k)
+            if not self.in_bounds(q):
+                return False
+            cs = self.mech.detector.detect(q)
+            if cs.max_depth > self.sc.max_penetration or _touches_new(st, q, cs):
+                return False
+        return True
+
+    def _splice(self, added: List[int], b: int) -> List[int]:
+        """Replace the new end node (same pose as b) by b itself, re-parented onto the new stretch."""
+        end = self.nodes[added[-1]]
+        nb = self.nodes[b]
+        nb.parent = end.parent
+        nb.modes, nb.drones, nb.forces, nb.motion = end.modes, end.drones, end.forces, end.motion
+        delta = end.cost - nb.cost
+        self._shift_costs(b, delta)
+        self._truncate(added[-1])  # the landing node is b now
+        return added[:-1] + [b]
+
+    def _shift_costs(self, root: int, delta: float) -> None:
+        children = {}
+        for i, n in enumerate(self.nodes):
+            if n.parent is not None:
+                children.setdefault(n.parent, []).append(i)
+        stack = [root]
+        while stack:
+            u = stack.pop()
+            self.nodes[u].cost += delta
+            stack.extend(children.get(u, []))
+
+
+def _coarse_to_fine(k: int) -> List[int]:
+    """1 .. k-1, the last first (a shortcut onto a resting pose touches down just before it), then
+    by halving: k/2, then k/4 and 3k/4, and so on."""
+    order, seen, step = ([k - 1], {k - 1}, k) if k > 1 else ([], set(), k)
+    while step > 1:
+        step = (step + 1) // 2
+        for i in range(step, k, step):
+            if i not in seen:
+                seen.add(i)
+                order.append(i)
+    return order
