@@ -9,10 +9,12 @@ value.
 """
 from __future__ import annotations
 
+import collections
+import copy
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 import yaml
@@ -299,9 +301,28 @@ def _read_text(path: str) -> str:
                             f"scenario files must be UTF-8 text") from None
 
 
+#: Parsed files by (real path, text): a file read again unchanged (the library for every plan, a
+#: scenario planned over seeds or served by the node) is not parsed again. Bounded, oldest out.
+_PARSED: "collections.OrderedDict[Tuple[str, str], dict]" = collections.OrderedDict()
+_PARSED_MAX = 64
+
+
 def _read_yaml(path: str) -> dict:
-    """Parse a scenario file within the limits above; ScenarioError (one line: file, place, why)."""
+    """Parse a scenario file within the limits above; ScenarioError (one line: file, place, why).
+    The result is the caller's own (a copy of the parse kept for an unchanged text)."""
     text = _read_text(path)
+    key = (os.path.realpath(path), text)
+    if key in _PARSED:
+        _PARSED.move_to_end(key)
+        return copy.deepcopy(_PARSED[key])
+    data = _parse_yaml(text, path)
+    _PARSED[key] = copy.deepcopy(data)
+    while len(_PARSED) > _PARSED_MAX:
+        _PARSED.popitem(last=False)
+    return data
+
+
+def _parse_yaml(text: str, path: str) -> dict:
     loader = _LimitedLoader(text, path)
     try:
         root = loader.get_single_node()
