@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -101,9 +102,11 @@ def test_address_errors_are_clear_and_fast():
 
 
 def _mark_or_fail(job):
-    """A worker for the pool test: job 1 raises; the others leave a file saying they ran."""
+    """A worker for the pool test: job 1 raises; the others leave a file saying they ran, and take
+    0.1 s as a plan would (an instant job could run them all before the failure is read)."""
     if job["n"] == 1:
         raise ValueError("job one refuses")
+    time.sleep(0.1)
     open(os.path.join(job["dir"], str(job["n"])), "w").close()
     return {"n": job["n"]}
 

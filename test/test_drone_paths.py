@@ -32,6 +32,12 @@ def test_shortest_through_discs():
     assert ring >= drone_paths.shortest_through_discs(sparse, 0.1) - 1e-9
     tight = drone_paths.shortest_through_discs(line, 1.0, guess=line + [0.0, 1.0], on_circle=np.ones(30, bool))
     assert best > 0 and tight >= drone_paths.shortest_through_discs(line, 1.0) - 1e-9
+    # several polylines at once (one per drone, as measure does) give each one's length alone
+    many = drone_paths.shortest_through_discs(np.stack([line, line, sparse]),
+                                              [1.0, 1.0, 0.1], guess=np.stack([line, line + [0.0, 1.0],
+                                                                               sparse + [0.0, 0.1]]),
+                                              on_circle=np.array([[False] * 30, [True] * 30, [True] * 30]))
+    assert many.tolist() == pytest.approx([drone_paths.shortest_through_discs(line, 1.0), tight, ring], abs=1e-12)
 
 
 @pytest.fixture(scope="module")

@@ -79,7 +79,9 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
     def out_of_time() -> bool:
         return time.perf_counter() > end
     feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r, out_of_time)
-    probe = make_planner(scenario, opts, start, goal, goal_radius, 0, mech)
+    # one step of each motion tells whether it leaves the start; the search goes further itself
+    one_step = {"max_extension": opts.step, "goal_extension": opts.step} if opts.algorithm == "manifold" else {}
+    probe = make_planner(scenario, opts.with_overrides(**one_step), start, goal, goal_radius, 0, mech)
     probe.deadline = out_of_time
     problem = feasibility.motion_problem(probe, start, goal)
     if problem:

@@ -85,8 +85,8 @@ def polyline_length(path: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(np.asarray(path, float), axis=0), axis=1).sum())
 
 
-def shortest_through_discs(centres: np.ndarray, radius: float, guess: Optional[np.ndarray] = None,
-                           on_circle: Optional[np.ndarray] = None) -> float:
+def shortest_through_discs(centres: np.ndarray, radius, guess: Optional[np.ndarray] = None,
+                           on_circle: Optional[np.ndarray] = None):
     """Length of the shortest polyline p_0 -> ... -> p_{n-1} with |p_k - centre_k| <= radius, and
     = radius where ``on_circle[k]`` (a strained cable).
 
@@ -95,41 +95,51 @@ def shortest_through_discs(centres: np.ndarray, radius: float, guess: Optional[n
     sum sqrt(|p_{k+1} - p_k|^2 + eps^2), whose gradient is 4 / eps Lipschitz, with eps going from
     0.1 m to 1 mm (each stage from the last); the projection onto a disc is exact. Returns the exact
     length of the polyline found (feasible, so never below the minimum; within a few mm of it),
-    and never more than the guess's (points within their discs; default the centres)."""
+    and never more than the guess's (points within their discs; default the centres).
+
+    Several polylines at once (one per drone): centres (m, n, 2), radius one per polyline, guess
+    and on_circle (m, n, ...) likewise; the lengths are then an array of m, each as alone."""
     c = np.asarray(centres, float)
-    if len(c) < 2:
-        return 0.0
+    single = c.ndim == 2
+    if single:
+        c = c[None]
+        guess = None if guess is None else np.asarray(guess, float)[None]
+        on_circle = None if on_circle is None else np.asarray(on_circle, bool)[None]
+    if c.shape[1] < 2:
+        return 0.0 if single else np.zeros(len(c))
+    r_max = np.broadcast_to(np.asarray(radius, float), (len(c),))[:, None]
     x = (np.asarray(guess, float) if guess is not None else c).copy()
 
     def project(p):
         r = p - c
-        n = np.sqrt((r * r).sum(axis=1))
-        scale = radius / np.maximum(n, 1e-300)
+        n = np.sqrt((r * r).sum(axis=2))
+        scale = r_max / np.maximum(n, 1e-300)
         if on_circle is None:
             scale = np.minimum(1.0, scale)
         else:
             scale = np.where(on_circle, scale, np.minimum(1.0, scale))
-        return c + r * scale[:, None]
+        return c + r * scale[:, :, None]
 
     def exact(p):
-        d = np.diff(p, axis=0)
-        return float(np.sqrt((d * d).sum(axis=1)).sum())
+        d = np.diff(p, axis=1)
+        return np.sqrt((d * d).sum(axis=2)).sum(axis=1)
 
     best = exact(x)
     for eps in SHORTEST_EPS:
         step = eps / 4.0
         y, x_prev, t = x.copy(), x.copy(), 1.0
         for _ in range(SHORTEST_ITERATIONS):
-            d = np.diff(y, axis=0)
-            u = d / np.sqrt((d * d).sum(axis=1) + eps * eps)[:, None]
+            d = np.diff(y, axis=1)
+            u = d / np.sqrt((d * d).sum(axis=2) + eps * eps)[:, :, None]
             g = np.zeros_like(y)
-            g[:-1] -= u
-            g[1:] += u
+            g[:, :-1] -= u
+            g[:, 1:] += u
             x = project(y - step * g)
             t_next = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * t * t))
             y = x + ((t - 1.0) / t_next) * (x - x_prev)
             x_prev, t = x, t_next
-    return min(best, exact(x))
+    out = np.minimum(best, exact(x))
+    return float(out[0]) if single else out
 
 
 def _cable_mode(w: dict, j: int) -> str:
@@ -145,19 +155,16 @@ def measure(waypoints: List[dict], drones: List[dict], shortest: Optional[List[f
         return DronePathStats([], [], [])
     pos = np.array([w["drone_positions"] for w in waypoints], float)
     att = attachment_points(waypoints, drones)
-    lengths, best, rev = [], [], []
-    for j, d in enumerate(drones):
-        lengths.append(polyline_length(pos[:, j]))
-        rev.append(reversals(pos[:, j]))
-        if not with_shortest:
-            continue
-        if shortest is not None:
-            best.append(shortest[j])
-        else:
-            strained = np.array([_cable_mode(w, j) == "strained" for w in waypoints])
-            best.append(min(lengths[-1], shortest_through_discs(att[:, j], d["cable_length"], guess=pos[:, j],
-                                                                on_circle=strained)))
-    return DronePathStats(lengths, best, rev)
+    lengths = [polyline_length(pos[:, j]) for j in range(len(drones))]
+    rev = [reversals(pos[:, j]) for j in range(len(drones))]
+    if not with_shortest:
+        return DronePathStats(lengths, [], rev)
+    if shortest is not None:
+        return DronePathStats(lengths, [shortest[j] for j in range(len(drones))], rev)
+    strained = np.array([[_cable_mode(w, j) == "strained" for w in waypoints] for j in range(len(drones))])
+    tight = shortest_through_discs(att.transpose(1, 0, 2), [d["cable_length"] for d in drones],
+                                   guess=pos.transpose(1, 0, 2), on_circle=strained)
+    return DronePathStats(lengths, [min(a, float(b)) for a, b in zip(lengths, tight)], rev)
 
 
 def forces_towards(mech: Mechanics, state: PoseState, modes: Modes, targets: np.ndarray,
@@ -197,11 +204,17 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
     if n < 2:
         return out
     pos = np.array([w["drone_positions"] for w in out], float)
+    moves = [0] * n  # changes of each waypoint so far
+    seen: Dict[int, tuple] = {}  # per waypoint: the changes of it and its neighbours when last tried
     for _ in range(sweeps):
         changed = False
         for k in range(1, n - 1):  # the start and the goal's hold stay as planned
             if time.perf_counter() > deadline:
                 return out
+            around = (moves[k - 1], moves[k], moves[k + 1])
+            if seen.get(k) == around:
+                continue  # tried as it is, with these very neighbours, and left: the same outcome
+            seen[k] = around
             w = out[k]
             if "quasi_dynamic" in w:
                 continue
@@ -229,6 +242,7 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
                     new.setdefault(key, value)
                 out[k] = new
                 pos[k] = ds.positions
+                moves[k] += 1
                 changed = True
         if not changed:
             break
