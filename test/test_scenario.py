@@ -162,13 +162,18 @@ def test_a_misspelt_field_is_refused_not_ignored(tmp_path, where, old, new):
 
 
 def test_a_file_read_again_is_its_current_text_and_the_callers_own(tmp_path):
-    """The parse of an unchanged file is kept (scenario._read_yaml): a rewritten file, even of the
-    same size at once, gives its new values, and changing one load's data changes no later load."""
+    """The parse and the build of an unchanged file are kept (scenario._parsed, load_scenario): a
+    rewritten file, even of the same size at once, gives its new values, and changing one load's
+    data or scenario changes no later load."""
     from uav_manip_planner import scenario as scenario_module
     path = write(tmp_path, GOOD)
     first = scenario_module._read_yaml(path)
     first["object"]["mass"] = 99.0  # the caller's own copy
-    assert load_scenario(path, "1").obj.mass == pytest.approx(1.0)
+    built = load_scenario(path, "1")
+    assert built.obj.mass == pytest.approx(1.0)
+    built.obj.mass, built.environment[0].vertices[0, 0] = 99.0, 42.0  # so is a built scenario
+    again = load_scenario(path, "1")
+    assert again.obj.mass == pytest.approx(1.0) and again.environment[0].vertices[0, 0] != 42.0
     assert "mass: 1.0" in GOOD
     with open(path, "w") as f:  # same length, same moment
         f.write(textwrap.dedent(GOOD).replace("mass: 1.0", "mass: 2.0", 1))

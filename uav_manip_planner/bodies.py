@@ -19,7 +19,9 @@ query.
 """
 from __future__ import annotations
 
+import collections
 import math
+import threading
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -183,15 +185,40 @@ def _crossing_candidates(cables: List[int], attachments: np.ndarray, positions: 
     return [(int(c[a]), int(c[b])) for a, b in np.argwhere(np.triu(meet, 1))]
 
 
+_INDEXES: "collections.OrderedDict[bytes, ShapeIndex]" = collections.OrderedDict()
+_INDEXES_MAX = 16
+_INDEXES_LOCK = threading.Lock()
+
+
+def shape_index(polygons: Sequence[np.ndarray]) -> ShapeIndex:
+    """The ShapeIndex of the polygons, one per set of polygons: an index is only read once built, so
+    the detector and the drone bodies of a world, and every plan in it, share one (a world of
+    hundreds of shapes is indexed once, not twice per plan). Built from copies of the vertices;
+    bounded, oldest out."""
+    arrays = [np.array(p, float) for p in polygons]
+    key = b"|".join(str(a.shape).encode() + a.tobytes() for a in arrays)
+    with _INDEXES_LOCK:
+        index = _INDEXES.get(key)
+        if index is not None:
+            _INDEXES.move_to_end(key)
+            return index
+    index = ShapeIndex(arrays)
+    with _INDEXES_LOCK:
+        _INDEXES[key] = index
+        while len(_INDEXES) > _INDEXES_MAX:
+            _INDEXES.popitem(last=False)
+    return index
+
+
 class Bodies:
     """The drones' discs and cables of one scenario against its environment and object."""
 
     def __init__(self, scenario: Scenario):
         self.names = [d.name for d in scenario.drones]
         self.radii = np.array([d.radius for d in scenario.drones], float)
-        self.env = ShapeIndex([s.vertices for s in scenario.environment])
+        self.env = shape_index([s.vertices for s in scenario.environment])
         self.env_names = [s.name for s in scenario.environment]
-        self.obj = ShapeIndex(scenario.obj.polygons)  # body frame
+        self.obj = shape_index(scenario.obj.polygons)  # body frame
 
     def drone_clear(self, j: int, p, q) -> bool:
         """Drone j's disc at world point p is clear of the environment and of the object at pose q."""

@@ -22,7 +22,7 @@ import numpy as np
 import pymunk
 
 from .memo import Memo
-from .bodies import ShapeIndex
+from .bodies import shape_index
 from .scenario import Scenario
 from .se2 import rotation
 
@@ -67,7 +67,7 @@ class ContactDetector:
         self.shapes = [pymunk.Poly(self.body, [tuple(v) for v in poly], radius=margin)
                        for poly in scenario.obj.polygons]
         self.space.add(self.body, *self.shapes)
-        self._index = ShapeIndex([shape.vertices for shape in scenario.environment])
+        self._index = shape_index([shape.vertices for shape in scenario.environment])
         self._memo = Memo(MEMO)
         self._check_depth = min(margin, scenario.max_penetration)
         self._object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]

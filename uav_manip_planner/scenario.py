@@ -14,7 +14,7 @@ import copy
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import yaml
@@ -170,32 +170,60 @@ def resolve(name_or_path: str) -> str:
         f"(known: {', '.join(sorted(files)) or 'none'})")
 
 
-def load_library(scenario_path: str) -> Tuple[dict, str]:
-    """The library a scenario file can name entries of: the package's library.yaml, then a library.yaml
-    beside the file, whose entries add to and override the package's by name. Returns (library, the
-    library files read, for messages)."""
-    lib: dict = {section: {} for section in LIBRARY_SECTIONS}
-    lib["sources"] = {}  # (section, name) -> the file that defines the entry
-    paths = []
+def _library_files(scenario_path: str) -> List[str]:
+    """The library files a scenario file reads, in order: the package's, then one beside the file."""
+    paths: List[str] = []
     local = os.path.join(os.path.dirname(os.path.abspath(scenario_path)), LIBRARY)
     for lib_path in (package_library_path(), local):
-        if not lib_path or not os.path.isfile(lib_path) or lib_path in paths:
-            continue
-        data = _read_yaml(lib_path)
+        if lib_path and os.path.isfile(lib_path) and lib_path not in paths:
+            paths.append(lib_path)
+    return paths
+
+
+def _library(paths: Sequence[str], texts: Sequence[str]) -> Tuple[dict, str]:
+    lib: dict = {section: {} for section in LIBRARY_SECTIONS}
+    lib["sources"] = {}  # (section, name) -> the file that defines the entry
+    for lib_path, text in zip(paths, texts):
+        data = _parsed(lib_path, text)
         for section in LIBRARY_SECTIONS:
             entries = _get(data, section, dict, lib_path, default={})
             lib[section].update(entries)
             lib["sources"].update({(section, name): lib_path for name in entries})
-        paths.append(lib_path)
     return lib, " and ".join(paths) or "no library.yaml"
 
 
+def load_library(scenario_path: str) -> Tuple[dict, str]:
+    """The library a scenario file can name entries of: the package's library.yaml, then a library.yaml
+    beside the file, whose entries add to and override the package's by name. Returns (library, the
+    library files read, for messages)."""
+    paths = _library_files(scenario_path)
+    return _library(paths, [_read_text(p) for p in paths])
+
+
+#: Scenarios built, by (real path, variant, the file's text, its library files' texts): a variant
+#: loaded again from unchanged files (over seeds, by the node per request) is a copy of the one
+#: built (validating hundreds of polygons takes tens of ms). Bounded, oldest out.
+_BUILT: "collections.OrderedDict[tuple, Scenario]" = collections.OrderedDict()
+_BUILT_MAX = 32
+
+
 def load_scenario(name_or_path: str, variant: str = "1") -> Scenario:
-    """Load and validate one variant of a scenario (a name or a YAML path)."""
+    """Load and validate one variant of a scenario (a name or a YAML path). The scenario is the
+    caller's own (a copy where the same files were built before)."""
     path = resolve(str(name_or_path))
-    data = _read_yaml(path)
-    lib, lib_paths = load_library(path)
-    return _build(data, lib, path, lib_paths, str(variant))
+    text = _read_text(path)
+    lib_paths = _library_files(path)
+    lib_texts = [_read_text(p) for p in lib_paths]
+    key = (os.path.realpath(path), str(variant), text, tuple(lib_texts))
+    if key in _BUILT:
+        _BUILT.move_to_end(key)
+        return copy.deepcopy(_BUILT[key])
+    lib, lib_names = _library(lib_paths, lib_texts)
+    sc = _build(_parsed(path, text), lib, path, lib_names, str(variant))
+    _BUILT[key] = copy.deepcopy(sc)
+    while len(_BUILT) > _BUILT_MAX:
+        _BUILT.popitem(last=False)
+    return sc
 
 
 # --------------------------------------------------------------------------- parsing
@@ -310,7 +338,11 @@ _PARSED_MAX = 64
 def _read_yaml(path: str) -> dict:
     """Parse a scenario file within the limits above; ScenarioError (one line: file, place, why).
     The result is the caller's own (a copy of the parse kept for an unchanged text)."""
-    text = _read_text(path)
+    return _parsed(path, _read_text(path))
+
+
+def _parsed(path: str, text: str) -> dict:
+    """_read_yaml of a text already read."""
     key = (os.path.realpath(path), text)
     if key in _PARSED:
         _PARSED.move_to_end(key)
