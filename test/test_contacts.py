@@ -1,6 +1,7 @@
 """Contacts on worlds made of many pieces: one contact per point of the object, with the friction of
 the shape it presses on, and a face on a segmented surface touching at its two ends only."""
 import copy
+import math
 
 import numpy as np
 import pytest
@@ -69,3 +70,34 @@ def test_an_overlap_with_coinciding_centres_is_found(variant, field):
     assert all(np.linalg.norm(c.normal) == pytest.approx(1.0) for c in cs.contacts)
     with pytest.raises(ValueError, match=rf"{field}: .*overlaps the environment by 0.2500 m"):
         api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+
+
+@pytest.mark.parametrize("name,variant", [("terrain_crossing", "free"), ("segmented_ground", "slide"),
+                                          ("tee_onto_ledge", "lift"), ("square_over_bump", "1")])
+def test_direct_collisions_are_those_of_a_space_query(name, variant):
+    """ContactDetector collides the object's polygons with the environment shapes its bounding box meets,
+    by chipmunk's cpShapesCollide: the same shapes and contact points as pymunk's Space.shape_query
+    (which calls that routine for every shape its own index finds), resting and in the air."""
+    sc = load_scenario(name, variant)
+    det = ContactDetector(sc)
+    rng = np.random.default_rng(3)
+    (x0, x1), (y0, _) = sc.bounds["x"], sc.bounds["y"]
+    touching = 0
+    for _ in range(150):
+        x, th = rng.uniform(x0, x1), rng.uniform(-math.pi, math.pi)
+        rest = det.rest_height(x, th)
+        y = (rest if rest is not None else y0 + 0.5) + rng.choice([0.0, 1e-4, -1e-3, 0.02])
+        det.body.position, det.body.angle = (x, y), th
+        det.space.reindex_shapes_for_body(det.body)
+        for k, shape in enumerate(det.shapes):
+            direct = {i: cps for i, cps in det._collisions(k)}
+            queried = {det._env[info.shape]: info.contact_point_set for info in det.space.shape_query(shape)
+                       if info.shape in det._env}
+            assert set(direct) == set(queried)
+            for i, cps in direct.items():
+                ref = queried[i]
+                assert (cps.normal.x, cps.normal.y) == tuple(ref.normal) and cps.count == len(ref.points)
+                for a, b in zip(cps.points[0:cps.count], ref.points):
+                    assert ((a.pointA.x, a.pointA.y), a.distance) == (tuple(b.point_a), b.distance)
+            touching += bool(direct)
+    assert touching > 50  # most poses meet the environment

@@ -47,6 +47,7 @@ class ShapeIndex:
         self.hi = np.array([h.hi for h in self.planes]).reshape(-1, 2)
         span = float((self.hi.max(axis=0) - self.lo.min(axis=0)).max()) if self.planes else 0.0
         self.cell = max(float(cell), span / GRID_CELLS)  # a huge world: at most GRID_CELLS cells a side
+        self._boxes = [(i, h.lo[0], h.lo[1], h.hi[0], h.hi[1]) for i, h in enumerate(self.planes)]
         self._grid: dict = {}
         for i, h in enumerate(self.planes):
             for key in self._cells(h.lo[0], h.lo[1], h.hi[0], h.hi[1]):
@@ -61,16 +62,19 @@ class ShapeIndex:
     def near_indices(self, x0: float, y0: float, x1: float, y1: float) -> List[int]:
         """The indices (ascending) of the polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
         if len(self.planes) <= _FEW:
-            return [i for i, h in enumerate(self.planes)
-                    if h.lo[0] <= x1 and h.hi[0] >= x0 and h.lo[1] <= y1 and h.hi[1] >= y0]
+            return [i for i, a, b, c, d in self._boxes if a <= x1 and c >= x0 and b <= y1 and d >= y0]
+        boxes = self._boxes
+        return [i for i in self._candidates(x0, y0, x1, y1)
+                if boxes[i][1] <= x1 and boxes[i][3] >= x0 and boxes[i][2] <= y1 and boxes[i][4] >= y0]
+
+    def _candidates(self, x0: float, y0: float, x1: float, y1: float):
+        """The polygons (ascending) listed in the grid cells the box covers: a superset of those whose
+        box meets it."""
         grid, c = self._grid, self.cell
-        if math.floor(x0 / c) == math.floor(x1 / c) and math.floor(y0 / c) == math.floor(y1 / c):
-            found = grid.get((math.floor(x0 / c), math.floor(y0 / c)), ())
-        else:
-            found = sorted({i for key in self._cells(x0, y0, x1, y1) for i in grid.get(key, ())})
-        planes = self.planes
-        return [i for i in found if planes[i].lo[0] <= x1 and planes[i].hi[0] >= x0 and
-                planes[i].lo[1] <= y1 and planes[i].hi[1] >= y0]
+        ix, iy = math.floor(x0 / c), math.floor(y0 / c)
+        if ix == math.floor(x1 / c) and iy == math.floor(y1 / c):
+            return grid.get((ix, iy), ())
+        return sorted({i for key in self._cells(x0, y0, x1, y1) for i in grid.get(key, ())})
 
     def near(self, x0: float, y0: float, x1: float, y1: float) -> List[HalfPlanes]:
         """The polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
@@ -78,7 +82,9 @@ class ShapeIndex:
 
     def contains(self, x: float, y: float, tol: float = 0.0) -> bool:
         """Some polygon contains (x, y) or is within tol of it."""
-        return any(self.planes[i].contains(x, y, tol) for i in self.near_indices(x - tol, y - tol, x + tol, y + tol))
+        planes = self.planes  # HalfPlanes.contains tests its polygon's box first
+        found = range(len(planes)) if len(planes) <= _FEW else self._candidates(x - tol, y - tol, x + tol, y + tol)
+        return any(planes[i].contains(x, y, tol) for i in found)
 
 
 def segment_inside(h: HalfPlanes, a, b, clearance: float = CABLE_CLEARANCE) -> bool:

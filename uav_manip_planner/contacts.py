@@ -20,6 +20,7 @@ from typing import List, Optional
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _cp
 
 from .memo import Memo
 from .bodies import shape_index
@@ -68,6 +69,9 @@ class ContactDetector:
                        for poly in scenario.obj.polygons]
         self.space.add(self.body, *self.shapes)
         self._index = shape_index([shape.vertices for shape in scenario.environment])
+        self._env_shapes = list(self._env)  # in the scenario's order: index i is environment shape i
+        self._env_c = [sh._shape for sh in self._env_shapes]
+        self._shapes_c = [sh._shape for sh in self.shapes]
         self._memo = Memo(MEMO)
         self._check_depth = min(margin, scenario.max_penetration)
         self._object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]
@@ -85,21 +89,29 @@ class ContactDetector:
             self._memo.put(key, self._detect(x, y, th))
         return self._memo.get(key)
 
+    def _collisions(self, k: int):
+        """(environment shape index, chipmunk's contact point set) of object polygon k against every
+        environment shape it meets at the body's pose: the shapes whose box meets the polygon's
+        (margin included), collided by chipmunk's cpShapesCollide, the routine of pymunk's
+        Space.shape_query, called without its Python objects (the sets with contact points)."""
+        bb = self.shapes[k].cache_bb()  # moves the polygon to the body's pose
+        out = []
+        for i in self._index.near_indices(bb.left, bb.bottom, bb.right, bb.top):
+            cps = _cp.cpShapesCollide(self._shapes_c[k], self._env_c[i])
+            if cps.count:
+                out.append((i, cps))
+        return out
+
     def _detect(self, x: float, y: float, th: float) -> ContactSet:
         self.body.position = (x, y)
         self.body.angle = th
-        self.space.reindex_shapes_for_body(self.body)
         c, s = math.cos(th), math.sin(th)
         found: List[Contact] = []
         max_depth = 0.0
         env = self.scenario.environment
         mu_obj = self.scenario.obj.friction
         for k, shape in enumerate(self.shapes):
-            for info in self.space.shape_query(shape):
-                idx = self._env.get(info.shape)
-                if idx is None:
-                    continue
-                cps = info.contact_point_set
+            for idx, cps in self._collisions(k):
                 nx, ny = -cps.normal.x, -cps.normal.y  # world normal into the object
                 if nx * nx + ny * ny < 0.25:
                     # pymunk gives no normal (and distance 0) where the two centres coincide: a deep
@@ -110,7 +122,7 @@ class ContactDetector:
                     max_depth = max(max_depth, sat_depth(world, self._env_polys[idx], axes))
                     continue
                 sat = None
-                for pt in cps.points:
+                for pt in cps.points[0:cps.count]:
                     depth = -(pt.distance + self.margin)
                     if depth > self._check_depth:
                         # pymunk can report a whole shape's width as the depth where an object corner
@@ -124,7 +136,7 @@ class ContactDetector:
                             sat = sat_depth(world, self._env_polys[idx], axes)
                         depth = min(depth, sat)
                     max_depth = max(max_depth, depth)
-                    px, py = pt.point_a.x + self.margin * nx, pt.point_a.y + self.margin * ny
+                    px, py = pt.pointA.x + self.margin * nx, pt.pointA.y + self.margin * ny
                     if self._internal(px, py, nx, ny):
                         continue
                     found.append(Contact("environment", np.array([px, py]), np.array([nx, ny]),
@@ -217,7 +229,7 @@ def _merge(contacts: List[Contact]) -> List[Contact]:
     if len(contacts) < 2:
         return contacts
     out: List[Contact] = []
-    for c in sorted(contacts, key=lambda k: (round(k.point[0], 6), round(k.point[1], 6), k.shape)):
+    for c in sorted(contacts, key=lambda k: (round(float(k.point[0]), 6), round(float(k.point[1]), 6), k.shape)):
         (px, py), (nx, ny) = c.point, c.normal
         for o in out:
             if math.hypot(o.point[0] - px, o.point[1] - py) < MERGE_DISTANCE and \

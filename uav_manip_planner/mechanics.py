@@ -527,10 +527,15 @@ class Mechanics:
 
     def world_forces(self, state: PoseState, lam: np.ndarray, first: int = 0) -> np.ndarray:
         """The force on the object in the world frame of each contact from index ``first`` on
-        (environment contacts, then cables), (n - first, 2)."""
-        r = rotation(state.q[2])
-        return np.array([r @ contact_rotation(c.normal) @ lam[2 * i:2 * i + 2]
-                         for i, c in enumerate(state.contacts) if i >= first]).reshape(-1, 2)
+        (environment contacts, then cables), (n - first, 2): R_WB R_BC lambda_i (3.11), all at once."""
+        contacts = state.contacts[first:]
+        if not contacts:
+            return np.zeros((0, 2))
+        n = np.array([c.normal for c in contacts], float)
+        lx, ly = np.asarray(lam, float)[2 * first:2 * len(state.contacts)].reshape(-1, 2).T
+        bx, by = n[:, 1] * lx + n[:, 0] * ly, n[:, 1] * ly - n[:, 0] * lx  # R_BC lambda, body frame
+        c, s = math.cos(state.q[2]), math.sin(state.q[2])
+        return np.stack([c * bx - s * by, s * bx + c * by], axis=1)
 
     def object_polygons_world(self, q) -> List[np.ndarray]:
         r = rotation(q[2])
