@@ -179,10 +179,15 @@ def closest_in_flight(a: np.ndarray, b: np.ndarray, radii: np.ndarray) -> Option
 
 
 def _crossing_candidates(cables: List[int], attachments: np.ndarray, positions: np.ndarray):
-    """The pairs (i, j) of taut cables whose segments may cross: all pairs of few cables; of many, the
-    pairs whose bounding boxes meet (the rest cannot cross)."""
-    if len(cables) <= _FEW:
-        return [(i, j) for k, i in enumerate(cables) for j in cables[k + 1:]]
+    """The pairs (i, j) of taut cables whose segments may cross: the pairs whose bounding boxes meet
+    (the rest cannot cross)."""
+    if len(cables) <= _FEW:  # the boxes in plain Python
+        box = {i: (min(attachments[i][0], positions[i][0]), min(attachments[i][1], positions[i][1]),
+                   max(attachments[i][0], positions[i][0]), max(attachments[i][1], positions[i][1]))
+               for i in cables}
+        return [(i, j) for k, i in enumerate(cables) for j in cables[k + 1:]
+                if box[i][0] <= box[j][2] and box[j][0] <= box[i][2] and
+                box[i][1] <= box[j][3] and box[j][1] <= box[i][3]]
     c = np.asarray(cables)
     lo = np.minimum(attachments[c], positions[c])
     hi = np.maximum(attachments[c], positions[c])

@@ -285,6 +285,8 @@ class Mechanics:
         self.detector = ContactDetector(scenario)
         self.att = attachment_contacts(scenario)
         self.bodies = Bodies(scenario)
+        self._cable_lengths = np.array([d.cable_length for d in scenario.drones], float)
+        self._drone_weights = np.array([[0.0, d.mass * scenario.gravity] for d in scenario.drones]).reshape(-1, 2)
         obj = scenario.obj
         cx, cy = obj.com
         self._states = Memo(MEMO_SIZE)
@@ -551,14 +553,11 @@ class Mechanics:
         n_env = len(state.env)
         forces = self.world_forces(state, lam, n_env)
         n = len(sc.drones)
-        positions = np.zeros((n, 2))
-        thrusts = np.zeros((n, 2))
         attach = q[:2] + state_attachments(state) @ r.T
         taut = [modes[n_env + j] == "strained" for j in range(n)]
-        for j, d in enumerate(sc.drones):
-            if taut[j]:
-                f = forces[j]
-                positions[j] = attach[j] + d.cable_length * f / math.hypot(f[0], f[1])
+        # the taut drones all at once: a cable length from the attachment along the cable force
+        norm = np.hypot(forces[:, 0], forces[:, 1])
+        positions = attach + self._cable_lengths[:, None] * forces / np.where(norm > 0.0, norm, 1.0)[:, None]
         placed = [j for j in range(n) if taut[j]]
         for j, (d, c) in enumerate(zip(sc.drones, state.att)):
             if taut[j]:
@@ -572,11 +571,12 @@ class Mechanics:
             else:
                 positions[j] = self._slack_position(j, p_w, -(r @ c.normal), d.cable_length, q, positions, placed)
             placed.append(j)
+        thrusts = forces + self._drone_weights
         reason, over_limit = None, False
         for j, d in enumerate(sc.drones):
-            thrusts[j] = forces[j] + np.array([0.0, d.mass * sc.gravity])
-            if reason is None:
-                reason, over_limit = self._limit_violation(j, d, positions[j], thrusts[j], q)
+            reason, over_limit = self._limit_violation(j, d, positions[j], thrusts[j], q)
+            if reason is not None:
+                break
         if reason is None:
             reason = self.bodies.placement_problem(q, attach, positions, taut)
         if reason is not None:
