@@ -339,6 +339,16 @@ def _read_back(path: FsPath) -> int:
         return sum(1 for _ in reader.iter_messages())
 
 
+def _answered_once(client, cli, req, tries: int = 6, wait_s: float = 10.0) -> bool:
+    """Send req until one answer comes (at most ``tries`` times, ``wait_s`` each): a request sent while
+    the client's and the new service's endpoints are still matching can be lost by the transport
+    (wait_for_service sees the service on the graph before that), which is not the node's doing."""
+    for _ in range(tries):
+        if spin_all(client, [cli.call_async(req)], wait_s) == 1:
+            return True
+    return False
+
+
 def test_kill_9_of_a_recording_node_leaves_only_readable_logs(ros_env, client, tmp_path):
     """A node with record_dir planning back-to-back requests, killed with SIGKILL at random moments:
     every .mcap reads back; .part files of a killed node (and its empty bag folders) are removed by the next
@@ -359,9 +369,11 @@ def test_kill_9_of_a_recording_node_leaves_only_readable_logs(ros_env, client, t
             assert cli.wait_for_service(timeout_sec=20.0)
             assert not list(rec.glob("**/*.part")), "stale .part files survived a node start"
             assert all(any(d.iterdir()) for d in rec.iterdir() if d.is_dir()), "an empty bag folder survived"
+            if i == KILLS:  # the last node: left to finish, once a first answer shows the requests reach it
+                assert _answered_once(client, cli, request(sc.start, sc.goal)), "the last node never answered"
             futures = [cli.call_async(request(sc.start, sc.goal - np.array([0.05 * k, 0.0, 0.0])))
                        for k in range(5)]
-            if i == KILLS:  # the last node: left to finish
+            if i == KILLS:
                 assert spin_all(client, futures, 60.0) == 5
                 break
             client.spin_until(lambda: False, rng.uniform(0.0, 1.0))

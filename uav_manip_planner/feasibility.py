@@ -76,7 +76,7 @@ def pose_problem(mech: Mechanics, q) -> Optional[str]:
         return f"the object overlaps the environment by {st.max_depth:.4f} m (more than {sc.max_penetration} m)"
     if sc.require_contact and not st.env:
         return "the variant requires contact with the environment and the object touches nothing there"
-    mech.last_refusal = None
+    mech.reset_refusals()
     if mech.static_hold(st) is None:
         return hold_problem(mech, st)
     return None
@@ -93,7 +93,7 @@ def hold_problem(mech: Mechanics, st) -> str:
         if len(mech.scenario.drones) == 1 and abs(se2.angle_difference(st.q[2], hang)) > 1e-6:
             return (f"not in static equilibrium {where}: one cable holds the object in the air only turned to "
                     f"{hang:.4f} rad (its attachment straight above the centre of mass)")
-    detail = mech.last_refusal or "the cables cannot balance the object's weight and moment there"
+    detail = mech.closest_refusal() or "the cables cannot balance the object's weight and moment there"
     return f"not in static equilibrium {where}: no contact mode holds it within the drone limits ({detail})"
 
 
@@ -167,9 +167,10 @@ def motion_problem(planner, start, goal) -> Optional[str]:
     for axis in np.vstack([np.eye(3), [[1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1]]]):
         step = PROBE_REACH * axis / (np.linalg.norm(axis[:2]) + abs(axis[2]))
         targets += [start + step, start - step]
-    planner.mech.last_refusal = None
+    planner.mech.reset_refusals()
     for t in targets:
         if planner.extend(0, t, planner.deadline) or planner.out_of_time():
             return None  # a motion, or undecided in the time the checks have
-    detail = planner.mech.last_refusal or "every contact mode that moves the object needs forces the cables cannot give"
+    detail = (planner.mech.closest_refusal() or
+              "every contact mode that moves the object needs forces the cables cannot give")
     return f"no motion leaves it ({detail})"

@@ -295,7 +295,7 @@ class Mechanics:
         self._thrust_objectives = Memo(MEMO_SIZE)
         self._velocity = Memo(MEMO_SIZE)
         self._motion_modes = Memo(MEMO_SIZE)
-        self.last_refusal: Optional[str] = None  # the last reason a drone placement was refused
+        self._refusal: Optional[Tuple[float, str]] = None  # closest_refusal: (excess, reason)
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
 
@@ -572,16 +572,32 @@ class Mechanics:
                 positions[j] = self._slack_position(j, p_w, -(r @ c.normal), d.cable_length, q, positions, placed)
             placed.append(j)
         thrusts = forces + self._drone_weights
-        reason, over_limit = None, False
+        reason, over_limit, worst = None, False, None
         for j, d in enumerate(sc.drones):
-            reason, over_limit = self._limit_violation(j, d, positions[j], thrusts[j], q)
-            if reason is not None:
-                break
+            why, over, by = self._limit_violation(j, d, positions[j], thrusts[j], q)
+            if why is None:
+                continue
+            if reason is None:  # the first drone that breaks a limit is the placement's reason
+                reason, over_limit = why, over
+            if worst is None or by > worst[0]:  # the one furthest beyond tells how far it is
+                worst = (by, why)
         if reason is None:
             reason = self.bodies.placement_problem(q, attach, positions, taut)
-        if reason is not None:
-            self.last_refusal = reason
+            worst = None if reason is None else (math.inf, reason)
+        if worst is not None and (self._refusal is None or worst[0] < self._refusal[0]):
+            self._refusal = worst
         return DroneState(positions, thrusts, forces, reason, over_limit)
+
+    def reset_refusals(self) -> None:
+        """Forget the refused drone placements (:meth:`closest_refusal` collects from here on)."""
+        self._refusal = None
+
+    def closest_refusal(self) -> Optional[str]:
+        """Why the drone placement that came closest to valid since :meth:`reset_refusals` was refused:
+        the least excess over a thrust or tilt limit (relative: 0.1 is 10% too much), the worst drone
+        of each placement; a drone inside something or a body or cable clash only where no
+        placement broke just a limit. None when none was refused."""
+        return None if self._refusal is None else self._refusal[1]
 
     def _slack_position(self, j: int, attach: np.ndarray, outward: np.ndarray, cable_length: float, q,
                         positions: np.ndarray, placed: Sequence[int]) -> np.ndarray:
@@ -607,18 +623,20 @@ class Mechanics:
         return all(math.hypot(p[0] - positions[i][0], p[1] - positions[i][1]) >= radii[i] + radii[j]
                    for i in placed)
 
-    def _limit_violation(self, j: int, d, pos, thrust, q) -> Tuple[Optional[str], bool]:
+    def _limit_violation(self, j: int, d, pos, thrust, q) -> Tuple[Optional[str], bool, float]:
         """(why drone j at pos with the thrust breaks a limit of section 3.2.3 or is not clear, or None;
-        whether it is the thrust or tilt limit)."""
+        whether it is the thrust or tilt limit; by how much, relative to the limit, inf for a
+        position that is not clear)."""
         t = math.hypot(thrust[0], thrust[1])
         if t > d.max_thrust:
-            return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N", True
+            return f"{d.name}: thrust {t:.3f} N above max_thrust {d.max_thrust} N", True, t / d.max_thrust - 1.0
         tilt = math.acos(max(-1.0, min(1.0, thrust[1] / t))) if t > 0 else 0.0
         if tilt > d.max_tilt:
-            return f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad", True
+            return (f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad", True,
+                    tilt / max(d.max_tilt, 1e-12) - 1.0)
         if not self._position_free(j, pos, q):
-            return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object", False
-        return None, False
+            return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object", False, math.inf
+        return None, False, 0.0
 
 
 #: Chords of the thrust circle in thrust_sector_rows.
