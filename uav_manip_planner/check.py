@@ -31,6 +31,11 @@ SUBSTEPS = 8
 DEFAULT_RADIUS = 0.1  # a drone without a radius in the document (plans written before drone bodies)
 
 
+def _following(a: np.ndarray) -> np.ndarray:
+    """Each row's successor, the last row followed by the first (np.roll(a, -1, axis=0), cheaper)."""
+    return np.concatenate((a[1:], a[:1]))
+
+
 def _rot(th):
     c, s = math.cos(th), math.sin(th)
     return np.array([[c, -s], [s, c]])
@@ -52,7 +57,7 @@ def penetration(a: np.ndarray, b: np.ndarray) -> float:
     """Overlap depth of two convex polygons by separating axes (0 when apart or touching)."""
     depth = math.inf
     for poly in (a, b):
-        e = np.roll(poly, -1, axis=0) - poly
+        e = _following(poly) - poly
         normals = np.stack([e[:, 1], -e[:, 0]], axis=1)
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         for n in normals:
@@ -118,7 +123,7 @@ def _check_quasi_dynamic(tag, qd, q, R, com, F, M, obj, scale, following) -> Lis
 
 def _ccw(poly) -> np.ndarray:
     poly = np.asarray(poly, float)
-    area = np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    area = np.sum(poly[:, 0] * _following(poly[:, 1]) - _following(poly[:, 0]) * poly[:, 1])
     return poly if area > 0 else poly[::-1]
 
 
@@ -127,7 +132,7 @@ def _disc_distance(p, poly) -> float:
     distance to its nearest edge."""
     poly = _ccw(poly)
     p = np.asarray(p, float)
-    e = np.roll(poly, -1, axis=0) - poly
+    e = _following(poly) - poly
     outward = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
     side = np.einsum("ij,ij->i", p - poly, outward)
     if np.all(side <= 0):
@@ -142,7 +147,7 @@ def _segment_depth(a, b, poly) -> float:
     a, b = np.asarray(a, float), np.asarray(b, float)
     pts = [a, b]
     poly = _ccw(poly)
-    e = np.roll(poly, -1, axis=0) - poly
+    e = _following(poly) - poly
     for k in range(len(poly)):  # the segment's crossings of the polygon's edges, and the polygon's vertices
         d = b - a
         den = d[0] * e[k][1] - d[1] * e[k][0]

@@ -24,7 +24,7 @@ from pymunk._chipmunk import lib as _cp
 
 from .memo import Memo
 from .bodies import shape_index
-from .scenario import Scenario
+from .scenario import Scenario, following
 from .se2 import rotation
 
 CONTACT_MARGIN = 0.005
@@ -194,7 +194,7 @@ class ContactDetector:
 
 def edge_normals(poly: np.ndarray) -> np.ndarray:
     """Unit normals of a polygon's edges, (k, 2) (their sign follows the vertex order)."""
-    edges = np.roll(poly, -1, axis=0) - poly
+    edges = following(poly) - poly
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
     return normals / np.linalg.norm(normals, axis=1)[:, None]
 

@@ -543,6 +543,20 @@ class Mechanics:
         r = rotation(q[2])
         return [poly @ r.T + q[:2] for poly in self.scenario.obj.polygons]
 
+    def cable_forces(self, state: PoseState, modes: Modes, lam: np.ndarray) -> np.ndarray:
+        """Each cable's force on the object in the world frame, (N, 2): none on a loose cable."""
+        n_env = len(state.env)
+        forces = self.world_forces(state, lam, n_env)
+        for j in range(len(forces)):
+            if modes[n_env + j] != "strained":
+                forces[j] = 0.0
+        return forces
+
+    def thrusts(self, state: PoseState, modes: Modes, lam: np.ndarray) -> np.ndarray:
+        """(3.15) of every drone, (N, 2): the force its cable pulls the object with plus its weight, as in
+        :meth:`drones`, without placing the drones."""
+        return self.cable_forces(state, modes, lam) + self._drone_weights
+
     def drones(self, state: PoseState, modes: Modes, lam: np.ndarray,
                previous: Optional[np.ndarray] = None) -> DroneState:
         """Inverse configuration (3.16), thrusts (3.15), the limits of section 3.2.3 and the drone
@@ -551,7 +565,7 @@ class Mechanics:
         q = state.q
         r = rotation(q[2])
         n_env = len(state.env)
-        forces = self.world_forces(state, lam, n_env)
+        forces = self.cable_forces(state, modes, lam)
         n = len(sc.drones)
         attach = q[:2] + state_attachments(state) @ r.T
         taut = [modes[n_env + j] == "strained" for j in range(n)]
@@ -562,7 +576,6 @@ class Mechanics:
         for j, (d, c) in enumerate(zip(sc.drones, state.att)):
             if taut[j]:
                 continue
-            forces[j] = 0.0
             p_w = attach[j]
             keep = previous is not None and \
                 math.hypot(previous[j][0] - p_w[0], previous[j][1] - p_w[1]) <= d.cable_length - 1e-9
@@ -571,7 +584,7 @@ class Mechanics:
             else:
                 positions[j] = self._slack_position(j, p_w, -(r @ c.normal), d.cable_length, q, positions, placed)
             placed.append(j)
-        thrusts = forces + self._drone_weights
+        thrusts = forces + self._drone_weights  # as thrusts()
         reason, over_limit, worst = None, False, None
         for j, d in enumerate(sc.drones):
             why, over, by = self._limit_violation(j, d, positions[j], thrusts[j], q)

@@ -106,10 +106,11 @@ class PathImprovement:
             env = tuple(node.modes[:len(st.env)])
             for att in self.mech.attachment_candidates(st, env):
                 lam = self.mech.solve_forces_min_thrust(st, env + att)
-                if lam is None:
-                    continue
+                if lam is None or mc.total_thrust(self.mech.thrusts(st, env + att, lam)) >= \
+                        mc.total_thrust(node.drones.thrusts) - 1e-9:
+                    continue  # no forces, or no less thrust: the drones need not be placed
                 ds = self.mech.drones(st, env + att, lam, prev)
-                if ds.valid and mc.total_thrust(ds.thrusts) < mc.total_thrust(node.drones.thrusts) - 1e-9:
+                if ds.valid:
                     options[k].append((env + att, lam, ds))
         hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
 

@@ -410,6 +410,12 @@ def _vector(value, n: int, path: str, fieldname: str) -> np.ndarray:
     return np.array(value, dtype=float)
 
 
+def following(a: np.ndarray) -> np.ndarray:
+    """Each row's successor, the last row followed by the first (np.roll(a, -1, axis=0), cheaper): the
+    far end of every edge of a polygon."""
+    return np.concatenate((a[1:], a[:1]))
+
+
 def _polygon(value, path: str, fieldname: str) -> np.ndarray:
     """A convex polygon's vertices (either orientation) -> (k, 2) counter-clockwise.
 
@@ -422,19 +428,19 @@ def _polygon(value, path: str, fieldname: str) -> np.ndarray:
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: must be a list of at least 3 [x, y] vertices")
     pts = np.array([_vector(v, 2, path, f"{fieldname}[{i}]") for i, v in enumerate(value)])
     scale = max(1.0, float(np.abs(pts).max()))
-    e = np.roll(pts, -1, axis=0) - pts
+    e = following(pts) - pts
     lengths = np.hypot(e[:, 0], e[:, 1])
     for i in np.flatnonzero(lengths <= 1e-9 * scale):
         j = (i + 1) % len(pts)
         raise ScenarioError(f"{path}: {fieldname}[{j}]: {pts[j].tolist()}: repeats vertex {i} "
                             f"(every vertex must be distinct)")
-    area2 = float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
+    area2 = float(np.sum(pts[:, 0] * following(pts[:, 1]) - following(pts[:, 0]) * pts[:, 1]))
     if abs(area2) < 1e-12:
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon has zero area")
     if area2 < 0:
         pts = pts[::-1].copy()
-        e = np.roll(pts, -1, axis=0) - pts
-    nxt = np.roll(e, -1, axis=0)
+        e = following(pts) - pts
+    nxt = following(e)
     cross = e[:, 0] * nxt[:, 1] - e[:, 1] * nxt[:, 0]
     if np.any(cross < -1e-12 * scale * scale):
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon is not convex")
@@ -448,7 +454,7 @@ def _polygon(value, path: str, fieldname: str) -> np.ndarray:
 def polygon_centroid_area(poly: np.ndarray) -> Tuple[np.ndarray, float]:
     """Area centroid and area of a counter-clockwise polygon."""
     x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    xn, yn = following(x), following(y)
     cross = x * yn - xn * y
     area = 0.5 * float(cross.sum())
     c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
@@ -458,14 +464,14 @@ def polygon_centroid_area(poly: np.ndarray) -> Tuple[np.ndarray, float]:
 def polygon_second_moment(poly: np.ndarray) -> float:
     """Polar second moment of area of a counter-clockwise polygon about the origin (int r^2 dA)."""
     x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    xn, yn = following(x), following(y)
     cross = x * yn - xn * y
     return float((cross * (x * x + x * xn + xn * xn + y * y + y * yn + yn * yn)).sum()) / 12.0
 
 
 def point_in_polygon(p, poly: np.ndarray, tol: float = 0.0) -> bool:
     """True when p lies inside the convex counter-clockwise polygon, or within tol of it."""
-    e = np.roll(poly, -1, axis=0) - poly
+    e = following(poly) - poly
     r = np.asarray(p, float) - poly
     cross = e[:, 0] * r[:, 1] - e[:, 1] * r[:, 0]
     return bool(np.all(cross / np.hypot(e[:, 0], e[:, 1]) >= -tol))
@@ -477,7 +483,7 @@ class HalfPlanes:
 
     def __init__(self, poly: np.ndarray):
         self.planes = []
-        for (x0, y0), (x1, y1) in zip(poly, np.roll(poly, -1, axis=0)):
+        for (x0, y0), (x1, y1) in zip(poly, following(poly)):
             n = math.hypot(x1 - x0, y1 - y0)
             a, b = -(y1 - y0) / n, (x1 - x0) / n
             self.planes.append((float(a), float(b), float(a * x0 + b * y0)))
