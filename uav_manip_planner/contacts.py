@@ -69,8 +69,7 @@ class ContactDetector:
                        for poly in scenario.obj.polygons]
         self.space.add(self.body, *self.shapes)
         self._index = shape_index([shape.vertices for shape in scenario.environment])
-        self._env_shapes = list(self._env)  # in the scenario's order: index i is environment shape i
-        self._env_c = [sh._shape for sh in self._env_shapes]
+        self._env_c = [sh._shape for sh in self._env]  # in the scenario's order: index i is shape i
         self._shapes_c = [sh._shape for sh in self.shapes]
         self._memo = Memo(MEMO)
         self._check_depth = min(margin, scenario.max_penetration)
@@ -110,7 +109,7 @@ class ContactDetector:
         max_depth = 0.0
         env = self.scenario.environment
         mu_obj = self.scenario.obj.friction
-        for k, shape in enumerate(self.shapes):
+        for k in range(len(self.shapes)):
             for idx, cps in self._collisions(k):
                 nx, ny = -cps.normal.x, -cps.normal.y  # world normal into the object
                 if nx * nx + ny * ny < 0.25:

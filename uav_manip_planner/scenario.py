@@ -13,6 +13,7 @@ import collections
 import copy
 import math
 import os
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -215,15 +216,33 @@ def load_scenario(name_or_path: str, variant: str = "1") -> Scenario:
     lib_paths = _library_files(path)
     lib_texts = [_read_text(p) for p in lib_paths]
     key = (os.path.realpath(path), str(variant), text, tuple(lib_texts))
-    if key in _BUILT:
-        _BUILT.move_to_end(key)
-        return copy.deepcopy(_BUILT[key])
+    built = _cached(_BUILT, key)
+    if built is not None:
+        return copy.deepcopy(built)
     lib, lib_names = _library(lib_paths, lib_texts)
     sc = _build(_parsed(path, text), lib, path, lib_names, str(variant))
-    _BUILT[key] = copy.deepcopy(sc)
-    while len(_BUILT) > _BUILT_MAX:
-        _BUILT.popitem(last=False)
+    _keep(_BUILT, key, copy.deepcopy(sc), _BUILT_MAX)
     return sc
+
+
+_CACHE_LOCK = threading.Lock()  # the caches are shared by the node's threads
+
+
+def _cached(cache: "collections.OrderedDict", key):
+    """The cache's entry for key (now the newest), or None."""
+    with _CACHE_LOCK:
+        value = cache.get(key)
+        if value is not None:
+            cache.move_to_end(key)
+        return value
+
+
+def _keep(cache: "collections.OrderedDict", key, value, limit: int) -> None:
+    """Store value under key, dropping the oldest entries beyond limit."""
+    with _CACHE_LOCK:
+        cache[key] = value
+        while len(cache) > limit:
+            cache.popitem(last=False)
 
 
 # --------------------------------------------------------------------------- parsing
@@ -344,13 +363,11 @@ def _read_yaml(path: str) -> dict:
 def _parsed(path: str, text: str) -> dict:
     """_read_yaml of a text already read."""
     key = (os.path.realpath(path), text)
-    if key in _PARSED:
-        _PARSED.move_to_end(key)
-        return copy.deepcopy(_PARSED[key])
+    parsed = _cached(_PARSED, key)
+    if parsed is not None:
+        return copy.deepcopy(parsed)
     data = _parse_yaml(text, path)
-    _PARSED[key] = copy.deepcopy(data)
-    while len(_PARSED) > _PARSED_MAX:
-        _PARSED.popitem(last=False)
+    _keep(_PARSED, key, copy.deepcopy(data), _PARSED_MAX)
     return data
 
 
