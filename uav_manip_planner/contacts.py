@@ -1,11 +1,14 @@
 """Contact detection object-vs-environment with pymunk, without stepping (report 4.1.5).
 
-A pymunk Space holds the environment as static polygons and the object as a
-kinematic body. ``detect(q)`` sets the object's pose, reindexes it and runs
-``space.shape_query`` for each object shape. The object's polygons get a
-rounding radius equal to :attr:`ContactDetector.margin`: points closer than
-that to the environment count as contacts, so an object resting exactly on a
-surface (gap 0) has its contacts. The overlap depth of a pair is then
+The environment is a set of static pymunk polygons and the object a kinematic
+body. ``detect(q)`` sets the object's pose and collides each object polygon
+with the environment shapes its bounding box meets (the shape index) by
+chipmunk's cpShapesCollide, the routine ``Space.shape_query`` runs for every
+shape it finds (the space is kept for that comparison, in the tests). The
+object's polygons get a rounding radius equal to
+:attr:`ContactDetector.margin`: points closer than that to the environment
+count as contacts, so an object resting exactly on a surface (gap 0) has its
+contacts. The overlap depth of a pair is then
 ``-(distance + margin)``.
 
 Contact frames follow (3.11): the point p_i and the unit normal n_i pointing
