@@ -101,3 +101,37 @@ def test_speed_up_and_effort_change_use_the_seeds_both_solve():
     cells = [c.strip() for c in line.strip("|").split("|")]
     assert cells[8] == "2.0x (1)"  # seed 1 is not compared: a did not solve it
     assert cells[9] == "54" and cells[10] == "-20% (1)"
+
+
+def test_a_refused_request_leaves_no_folder_behind(tmp_path):
+    """A request refused before any search writes nothing: the --out folder the run created is gone again
+    (a folder that was there before stays)."""
+    out = tmp_path / "refused"
+    p = run("uav-manip-plan", "too_heavy_crate", "--variant", "lift", "--out", str(out))
+    assert p.returncode == 2 and "88.3 N" in p.stderr, p.stderr
+    assert not out.exists()
+    out.mkdir()
+    p = run("uav-manip-plan", "too_heavy_crate", "--variant", "lift", "--out", str(out))
+    assert p.returncode == 2 and out.is_dir()
+
+
+def test_the_checker_command_line(tmp_path):
+    """python -m uav_manip_planner.check: usage without a plan, a readable error for a missing or foreign
+    file (exit 2, the other plans still checked), exit 1 for violations, 0 when every plan is valid."""
+    check = [sys.executable, "-m", "uav_manip_planner.check"]
+    p = subprocess.run(check, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "usage:" in p.stderr and "Traceback" not in p.stderr
+    doc = api.plan("square_with_single_drone", "4", seed=0).document
+    good, broken, foreign = tmp_path / "good.json", tmp_path / "broken.json", tmp_path / "foreign.json"
+    good.write_text(json.dumps(doc))
+    doc["waypoints"][3]["thrusts"][0] = [0.0, 0.0]  # the drone no longer holds the object there
+    broken.write_text(json.dumps(doc))
+    foreign.write_text("[1, 2]")
+    p = subprocess.run(check + [str(good)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and p.stdout.strip() == f"{good}: valid"
+    p = subprocess.run(check + [str(broken), str(good)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 1 and f"{broken}: " in p.stdout and "violations" in p.stdout and f"{good}: valid" in p.stdout
+    p = subprocess.run(check + [str(tmp_path / "missing.json"), str(foreign), str(good)], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 2 and "cannot read" in p.stderr and "not a plan document" in p.stderr
+    assert f"{good}: valid" in p.stdout and "Traceback" not in p.stderr

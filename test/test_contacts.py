@@ -68,7 +68,7 @@ def test_an_overlap_with_coinciding_centres_is_found(variant, field):
     cs = ContactDetector(sc).detect(q)
     assert cs.max_depth == pytest.approx(0.25, abs=1e-9)  # least push apart: vertically, 0.2 + 0.05
     assert all(np.linalg.norm(c.normal) == pytest.approx(1.0) for c in cs.contacts)
-    with pytest.raises(ValueError, match=rf"{field}: .*overlaps the environment by 0.2500 m"):
+    with pytest.raises(ValueError, match=rf"{field}: .*overlaps environment shape 'block' by 0.2500 m"):
         api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
 
 

@@ -416,16 +416,37 @@ def check_plan(doc: dict) -> List[str]:
 
 
 def main(argv=None) -> int:
-    paths = (argv if argv is not None else sys.argv[1:])
-    bad = 0
-    for path in paths:
-        with open(path, encoding="utf-8") as f:
-            errs = check_plan(json.load(f))
+    """``python -m uav_manip_planner.check PLAN.json ...``: each plan valid or its violations. Exit 0 when
+    every plan is valid, 1 when one has violations, 2 when a file cannot be read as a plan document
+    (the others are still checked)."""
+    import argparse
+    parser = argparse.ArgumentParser(prog="python -m uav_manip_planner.check",
+                                     description="Re-check plan documents (plan.json) against the plan "
+                                                 "contract, with this module's own geometry.")
+    parser.add_argument("plans", nargs="+", metavar="PLAN.json", help="plan documents to check")
+    args = parser.parse_args(argv)
+    bad = unreadable = 0
+    for path in args.plans:
+        try:
+            with open(path, encoding="utf-8") as f:
+                doc = json.load(f)
+            if not isinstance(doc, dict) or doc.get("format") != "uav_manip_planner/plan":
+                raise ValueError(f"format: {doc.get('format') if isinstance(doc, dict) else None!r}: "
+                                 f"not a plan document (uav_manip_planner/plan)")
+        except OSError as e:
+            print(f"{path}: cannot read: {e.strerror}", file=sys.stderr)
+            unreadable += 1
+            continue
+        except ValueError as e:  # json.JSONDecodeError is one
+            print(f"{path}: {' '.join(str(e).split())}", file=sys.stderr)
+            unreadable += 1
+            continue
+        errs = check_plan(doc)
         print(f"{path}: {'valid' if not errs else f'{len(errs)} violations'}")
         for e in errs:
             print(f"  {e}")
         bad += bool(errs)
-    return 1 if bad else 0
+    return 2 if unreadable else (1 if bad else 0)
 
 
 if __name__ == "__main__":

@@ -143,6 +143,7 @@ def _main(argv: Optional[List[str]] = None) -> int:
             except ValueError as e:
                 raise ValueError(f"{option}: {e}") from None
         from . import files
+        created = not os.path.exists(out)
         files.check_writable_dir(out, "--out")
         files.remove_stale_parts(out)
         if args.live is not None:
@@ -170,11 +171,16 @@ def _main(argv: Optional[List[str]] = None) -> int:
     try:
         result = api.plan(sc, planner=args.planner, seed=args.seed, time_limit=args.time_limit,
                           goal_radius=args.goal_radius, progress=both, qp_backend=args.qp_backend)
-    except (ScenarioError, ValueError) as e:
+    except (ScenarioError, ValueError) as e:  # refused before any search: nothing to write
         if live is not None:
             live.close()
         if shown[0]:
             print(file=sys.stderr)
+        if created:
+            try:
+                os.rmdir(out)  # the folder this run made for its results, still empty
+            except OSError:
+                pass
         return _fail(e)
     if shown[0]:
         print(file=sys.stderr)
@@ -189,7 +195,9 @@ def _main(argv: Optional[List[str]] = None) -> int:
     if args.fly and result.success and status != 2:
         from .fly_cli import fly_and_write
         flown = fly_and_write(result.document, out, result.tree, record=not args.no_mcap)
-        print(f"flight {'passed' if flown.success else 'failed'}: {flown.reason}", file=sys.stderr)
+        where = "ends within the goal radius" if flown.goal_reached else "misses the goal"
+        print(f"flight {'passed' if flown.success else 'failed'} (the object {where}): {flown.reason}",
+              file=sys.stderr)
     if live is not None:
         live.publish_plan(result.document, result.tree)
     s = result.document["stats"]

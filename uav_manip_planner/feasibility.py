@@ -23,6 +23,7 @@ from typing import Callable, List, Optional
 import numpy as np
 
 from . import se2
+from .contacts import sat_depth
 from .mechanics import Mechanics
 from .scenario import Scenario
 
@@ -73,13 +74,23 @@ def pose_problem(mech: Mechanics, q) -> Optional[str]:
         return f"outside the scenario bounds x {x0}..{x1}, y {y0}..{y1}"
     st = mech.state(q)
     if st.max_depth > sc.max_penetration:
-        return f"the object overlaps the environment by {st.max_depth:.4f} m (more than {sc.max_penetration} m)"
+        return (f"the object overlaps {_deepest_shape(mech, q)} by {st.max_depth:.4f} m "
+                f"(more than {sc.max_penetration} m)")
     if sc.require_contact and not st.env:
         return "the variant requires contact with the environment and the object touches nothing there"
     mech.reset_refusals()
     if mech.static_hold(st) is None:
         return hold_problem(mech, st)
     return None
+
+
+def _deepest_shape(mech: Mechanics, q) -> str:
+    """'environment shape NAME': the shape the object at q overlaps most (separating axes, the
+    measure of contacts.sat_depth)."""
+    env = mech.scenario.environment
+    world = mech.object_polygons_world(np.asarray(q, float))
+    depth = [max(sat_depth(p, e.vertices) for p in world) for e in env]
+    return f"environment shape {env[int(np.argmax(depth))].name!r}"
 
 
 def hold_problem(mech: Mechanics, st) -> str:
