@@ -73,6 +73,30 @@ class _Tty(io.StringIO):
         return True
 
 
+def test_a_worker_warms_up_once_before_it_times_anything(tmp_path, monkeypatch):
+    """run_one makes the untimed warm-up plan once per process, before the unit of speed is measured
+    and the first run is timed; later runs go straight to their own plan."""
+    from uav_manip_planner import api
+    calls = []
+    real_plan = api.plan
+
+    def plan(*args, **kw):
+        calls.append(args[:2])
+        return real_plan(*args, **kw)
+    monkeypatch.setattr(api, "plan", plan)
+    monkeypatch.setattr(benchmark, "_warm", False)
+    monkeypatch.setattr(qp_unit, "_cached", None)
+    order = []
+    real_unit = qp_unit.bare_qp_seconds
+    monkeypatch.setattr(qp_unit, "bare_qp_seconds", lambda *a, **k: (order.append(len(calls)), real_unit(*a, **k))[1])
+    job = {"scenario": "square_with_single_drone", "variant": "4", "planner": "default", "time_limit": 30.0,
+           "out": str(tmp_path), "fly": False}
+    rows = [benchmark.run_one({**job, "seed": s}) for s in (0, 1)]
+    assert calls == [benchmark.WARM_UP, ("square_with_single_drone", "4"), ("square_with_single_drone", "4")]
+    assert order == [1]  # the unit measured after the warm-up, once
+    assert all(r["success"] and r["valid"] for r in rows)
+
+
 def test_progress_bar_lines_and_terminal_redraw():
     log = io.StringIO()
     bar = sweep.ProgressBar(4, stream=log, width=8)

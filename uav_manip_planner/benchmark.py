@@ -46,11 +46,30 @@ REPORT = {
 }
 
 
+#: The untimed plan a worker process makes before it times anything (:func:`warm_up`).
+WARM_UP = ("square_on_surface", "1")
+_warm = False
+
+
+def warm_up() -> None:
+    """Once per worker process, before the unit of speed and the first run are timed: one small
+    untimed plan. A forked worker pays for its first touches of the memory it shares with its
+    parent (copy-on-write) and for first calls: without it, the first runs of a ``--jobs 1`` sweep
+    took up to twice the CPU time of the same runs later (slide_square_on_rugged_surface 1: 0.151 s
+    against 0.077 s in a plain loop) and the bare solve 6.94 us against 4.74 us."""
+    global _warm
+    if not _warm:
+        _warm = True
+        from . import api
+        api.plan(*WARM_UP, seed=0, time_limit=30.0)
+
+
 def run_one(job: dict) -> dict:
     """One planning run (in a worker process): plan, write and check the plan, return the row."""
     from . import api
     from .check import check_plan
     from .plan_io import write_json
+    warm_up()
     unit = process_unit()
     c0, t0 = time.process_time(), time.perf_counter()
     expect = api.load_scenario(job["scenario"], job["variant"]).expect
