@@ -524,3 +524,16 @@ def test_a_shortcut_onto_a_pose_just_past_one_step_takes_two_equal_steps():
     assert steps[0] == pytest.approx(steps[1], rel=1e-6) and max(steps) <= opt.step
     corner = lambda q: q[:2] + se2.rotation(q[2]) @ np.array([0.5, -0.5])
     assert all(np.linalg.norm(corner(p) - corner(rest)) < 1e-9 for p in poses)
+
+
+def test_the_path_lands_on_the_goal_where_its_last_motion_reaches_it():
+    """The search stops at the first waypoint within the goal radius; the path then goes on to the goal
+    pose itself where a direct extension lands there (square_on_surface 1: a straight slide that
+    stops 0.1 short), every waypoint still valid and the goal held."""
+    sc = api.load_scenario("square_on_surface", "1")
+    short = api.plan(sc, options=PLANNERS["default"].with_overrides(goal_landing=False), seed=0).document
+    landed = api.plan(sc, seed=0).document
+    end = lambda doc: np.asarray(doc["waypoints"][-1]["object_pose"])  # noqa: E731
+    assert se2.distance(end(short), sc.goal) == pytest.approx(0.1, abs=1e-6)
+    assert se2.distance(end(landed), sc.goal) < 1e-9
+    assert check_plan(landed) == [] and landed["waypoints"][-1]["contacts"][0]["mode"] == "fixed"

@@ -11,6 +11,9 @@ extension (steering.Steering.extend_along).
 - Shortcuts. A stretch of the path is replaced by a direct extension when
   that lands exactly on a later waypoint, every new waypoint valid, and costs
   less.
+- Landing on the goal (``goal_landing``). The path goes on from its last
+  waypoint, within the goal radius, to the goal pose itself where a direct
+  extension lands there.
 - Effort pass (``lighten``). Each edge of the path takes the forces of least
   thrust that fit (the environment carries what it can), keeping poses and
   environment modes.
@@ -41,9 +44,27 @@ class PathImprovement:
             path = self._goal_from_events(path, deadline)
         if self.opt.shortcut and len(path) >= 3:
             path = self._shortcut(list(path), deadline)
+        if self.opt.goal_landing and path:
+            path = self._land_on_goal(path, deadline)
         if self.opt.lighten:
             self._lighten(path)
         return path
+
+    def _land_on_goal(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
+        """The path on to the goal pose itself, where a direct extension from its last waypoint lands
+        there exactly, every new waypoint valid and the goal held at the end (:meth:`connect`): the
+        search stops at the first waypoint within the goal radius, often most of a radius short of
+        the goal; the radius is a tolerance, and a flown plan keeps it for its own error. Unchanged
+        where no such extension exists (the goal's angle out of reach of the last motion, say)."""
+        last = path[-1]
+        if deadline() or se2.distance(self.nodes[last].pose, self.goal, self.opt.w_r) < 1e-9:
+            return path
+        size = len(self.nodes)
+        added = self.connect(last, self.goal, None)
+        if not added:
+            self._truncate(size)
+            return path
+        return path + added
 
     def _goal_from_events(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
         """Once a path is found: goal extensions from the tree's contact events (nodes where the
