@@ -78,3 +78,13 @@ def test_the_time_limit_bounds_the_whole_request(name, variant, limit):
     if not r.success:
         assert "time limit" in r.reason
     assert wall <= 1.05 * limit + 0.02, wall
+
+
+def test_the_search_leaves_a_share_and_a_reserve_of_the_time_limit():
+    """The search may use 97% of a request's time limit and stops at least 0.1 s before it, within
+    half of the limit: the documents of a large tree need tens of ms whatever the limit."""
+    from uav_manip_planner.planner import search_budget
+    assert search_budget(10.0) == pytest.approx(9.7)
+    assert search_budget(1.5) == pytest.approx(1.4)
+    assert search_budget(0.1) == pytest.approx(0.05)
+    assert all(0.5 * t <= search_budget(t) < t for t in (0.01, 0.2, 1.0, 3.3, 100.0))

@@ -23,7 +23,7 @@ import heapq
 import math
 import numbers
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
@@ -172,8 +172,17 @@ class TreeResult:
 
 
 ProgressFn = Callable[[int, int, float], None]
-#: The share of a request's time limit the search may use; the rest is for building the plan.
+#: The share of a request's time limit the search may use; the rest is for building the plan...
 TIME_LIMIT_SHARE = 0.97
+#: ... and at least this much (s), within half of the limit: the documents of a tree of a thousand
+#: nodes and the last step of the search take tens of ms whatever the limit.
+TIME_LIMIT_RESERVE_S = 0.1
+
+
+def search_budget(time_limit: float) -> float:
+    """The seconds of a request's time limit the search may use (TIME_LIMIT_SHARE and
+    TIME_LIMIT_RESERVE_S)."""
+    return max(0.5 * time_limit, min(TIME_LIMIT_SHARE * time_limit, time_limit - TIME_LIMIT_RESERVE_S))
 
 
 class RRT:
@@ -323,9 +332,10 @@ class RRT:
         collect cheaper ways to it), the node limit, the time limit or a cancel.
 
         The time limit counts from ``started`` (a time.perf_counter() value: when the request came,
-        default now), and the search stops at TIME_LIMIT_SHARE of it, leaving the rest for writing the
+        default now), and the search stops at its search_budget, leaving the rest for writing the
         plan: a request is answered within its time limit."""
         t0 = time.perf_counter()
+        budget = None if time_limit is None else search_budget(float(time_limit))
         t_limit0 = t0 if started is None else started
         solver = self.mech.solver
         s0, sec0 = solver.stats.solves, solver.stats.seconds
@@ -341,7 +351,7 @@ class RRT:
         def deadline() -> bool:
             if should_stop is not None and should_stop():
                 stop["reason"] = "cancelled"
-            elif time_limit is not None and time.perf_counter() - t_limit0 > TIME_LIMIT_SHARE * time_limit:
+            elif time_limit is not None and time.perf_counter() - t_limit0 > budget:
                 stop["reason"] = f"time limit of {time_limit:g} s reached"
             return stop["reason"] is not None
 
