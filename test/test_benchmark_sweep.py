@@ -81,7 +81,8 @@ def test_a_worker_warms_up_once_before_it_times_anything(tmp_path, monkeypatch):
     real_plan = api.plan
 
     def plan(*args, **kw):
-        calls.append(args[:2])
+        first = args[0]  # a scenario name and variant, or the Scenario a run loaded
+        calls.append(tuple(args[:2]) if isinstance(first, str) else (first.name, first.variant))
         return real_plan(*args, **kw)
     monkeypatch.setattr(api, "plan", plan)
     monkeypatch.setattr(benchmark, "_warm", False)

@@ -72,10 +72,10 @@ def run_one(job: dict) -> dict:
     warm_up()
     unit = process_unit()
     c0, t0 = time.process_time(), time.perf_counter()
-    expect = api.load_scenario(job["scenario"], job["variant"]).expect
+    sc = api.load_scenario(job["scenario"], job["variant"])
+    expect = sc.expect
     try:
-        r = api.plan(job["scenario"], job["variant"], planner=job["planner"], seed=job["seed"],
-                     time_limit=job["time_limit"])
+        r = api.plan(sc, planner=job["planner"], seed=job["seed"], time_limit=job["time_limit"])
     except ValueError as e:  # refused before any search: no plan document
         return {"scenario": job["scenario"], "variant": job["variant"], "planner": job["planner"],
                 "seed": job["seed"], "expect": expect, "refused": True, "success": False, "reason": str(e),
