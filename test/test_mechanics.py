@@ -436,25 +436,27 @@ def test_forces_within_limits_where_least_norm_breaks_them():
 
 
 def test_the_refusal_told_is_the_placement_closest_to_the_limits():
-    """Of the drone placements refused since reset_refusals, closest_refusal names the one that came
-    closest: the least relative excess, taken at the worst drone of each placement."""
+    """Of the drone placements refused in a watching_refusals block, closest_refusal names the one that
+    came closest: the least relative excess, taken at the worst drone of each placement. Outside a
+    block nothing is collected."""
     sc = load_scenario("square_on_surface", "1")
     m = mc.Mechanics(sc)
     st = m.state(sc.start)
     modes = m.static_modes(st)
     lam = m.solve_forces(st, modes)
-    m.reset_refusals()
-    assert m.closest_refusal() is None
-    worst = {}
-    for k in (12.0, 7.0, 9.0):  # cable forces k times those that hold it: every placement breaks a limit
-        ds = m.drones(st, modes, lam * k)
-        assert not ds.valid
-        worst[k] = max(float(np.linalg.norm(t)) / d.max_thrust for t, d in zip(ds.thrusts, sc.drones))
+    m.drones(st, modes, lam * 12.0)  # refused outside a block: not collected
+    with m.watching_refusals():
+        assert m.closest_refusal() is None
+        worst = {}
+        for k in (12.0, 7.0, 9.0):  # cable forces k times those that hold it: every placement breaks a limit
+            ds = m.drones(st, modes, lam * k)
+            assert not ds.valid
+            worst[k] = max(float(np.linalg.norm(t)) / d.max_thrust for t, d in zip(ds.thrusts, sc.drones))
     assert min(worst, key=worst.get) == 7.0
     told = m.closest_refusal()
     ds = m.drones(st, modes, lam * 7.0)
     j = int(np.argmax(np.linalg.norm(ds.thrusts, axis=1)))
     assert told == f"{sc.drones[j].name}: thrust {np.linalg.norm(ds.thrusts[j]):.3f} N above max_thrust " \
                    f"{sc.drones[j].max_thrust} N"
-    m.reset_refusals()
-    assert m.closest_refusal() is None
+    with m.watching_refusals():
+        assert m.closest_refusal() is None

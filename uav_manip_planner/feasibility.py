@@ -78,10 +78,9 @@ def pose_problem(mech: Mechanics, q) -> Optional[str]:
                 f"(more than {sc.max_penetration} m)")
     if sc.require_contact and not st.env:
         return "the variant requires contact with the environment and the object touches nothing there"
-    mech.reset_refusals()
-    if mech.static_hold(st) is None:
-        return hold_problem(mech, st)
-    return None
+    with mech.watching_refusals():
+        held = mech.static_hold(st)
+    return hold_problem(mech, st) if held is None else None
 
 
 def _deepest_shape(mech: Mechanics, q) -> str:
@@ -178,10 +177,10 @@ def motion_problem(planner, start, goal) -> Optional[str]:
     for axis in np.vstack([np.eye(3), [[1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1]]]):
         step = PROBE_REACH * axis / (np.linalg.norm(axis[:2]) + abs(axis[2]))
         targets += [start + step, start - step]
-    planner.mech.reset_refusals()
-    for t in targets:
-        if planner.extend(0, t, planner.deadline) or planner.out_of_time():
-            return None  # a motion, or undecided in the time the checks have
+    with planner.mech.watching_refusals():
+        for t in targets:
+            if planner.extend(0, t, planner.deadline) or planner.out_of_time():
+                return None  # a motion, or undecided in the time the checks have
     detail = (planner.mech.closest_refusal() or
               "every contact mode that moves the object needs forces the cables cannot give")
     return f"no motion leaves it ({detail})"

@@ -32,6 +32,7 @@ drones are placed after the taut ones, clear of them.
 """
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 from dataclasses import dataclass
@@ -296,6 +297,7 @@ class Mechanics:
         self._velocity = Memo(MEMO_SIZE)
         self._motion_modes = Memo(MEMO_SIZE)
         self._refusal: Optional[Tuple[float, str]] = None  # closest_refusal: (excess, reason)
+        self._watching = False  # inside watching_refusals
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
             + np.diag([0.0, 0.0, obj.inertia])
 
@@ -592,24 +594,33 @@ class Mechanics:
                 continue
             if reason is None:  # the first drone that breaks a limit is the placement's reason
                 reason, over_limit = why, over
+            if not self._watching:
+                break  # the search needs no more than that
             if worst is None or by > worst[0]:  # the one furthest beyond tells how far it is
                 worst = (by, why)
         if reason is None:
             reason = self.bodies.placement_problem(q, attach, positions, taut)
             worst = None if reason is None else (math.inf, reason)
-        if worst is not None and (self._refusal is None or worst[0] < self._refusal[0]):
+        if self._watching and worst is not None and (self._refusal is None or worst[0] < self._refusal[0]):
             self._refusal = worst
         return DroneState(positions, thrusts, forces, reason, over_limit)
 
-    def reset_refusals(self) -> None:
-        """Forget the refused drone placements (:meth:`closest_refusal` collects from here on)."""
-        self._refusal = None
+    @contextlib.contextmanager
+    def watching_refusals(self) -> Iterator[None]:
+        """Within the block, every refused drone placement is weighed (the worst drone of each) and the
+        closest kept for :meth:`closest_refusal`; outside it a placement stops at its first broken
+        limit, as the search needs."""
+        self._refusal, self._watching = None, True
+        try:
+            yield
+        finally:
+            self._watching = False
 
     def closest_refusal(self) -> Optional[str]:
-        """Why the drone placement that came closest to valid since :meth:`reset_refusals` was refused:
-        the least excess over a thrust or tilt limit (relative: 0.1 is 10% too much), the worst drone
-        of each placement; a drone inside something or a body or cable clash only where no
-        placement broke just a limit. None when none was refused."""
+        """Why the drone placement that came closest to valid in the last :meth:`watching_refusals`
+        block was refused: the least excess over a thrust or tilt limit (relative: 0.1 is 10% too
+        much), the worst drone of each placement; a drone inside something or a body or cable clash
+        only where no placement broke just a limit. None when none was refused."""
         return None if self._refusal is None else self._refusal[1]
 
     def _slack_position(self, j: int, attach: np.ndarray, outward: np.ndarray, cable_length: float, q,
