@@ -27,7 +27,7 @@ TOPIC_STATE = "/sim/state"
 
 def drone_topic(name: str, leaf: str) -> str:
     """'/sim/<drone>/<leaf>' (the drone's name as a topic token, messages.name_token)."""
-    return f"/sim/{rec.name_token(name)}/{leaf}"
+    return rec.drone_topic(rec.name_token(name), leaf, "/sim")
 
 
 def flight_messages(doc: dict, report: FlightReport, frame_id: str = rec.DEFAULT_FRAME_ID,

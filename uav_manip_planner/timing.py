@@ -30,6 +30,8 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
+from .se2 import rotation, wrap
+
 DEFAULT_DRONE_MAX_SPEED = 1.0
 """m/s: a drone model without ``max_speed``."""
 DEFAULT_DRONE_MAX_ACCELERATION = 1.0
@@ -57,19 +59,14 @@ class ObjectLimits:
         return asdict(self)
 
 
-def _rot(th: float) -> np.ndarray:
-    c, s = math.cos(th), math.sin(th)
-    return np.array([[c, -s], [s, c]])
-
-
 def com_of(pose: Sequence[float], com_body: Sequence[float]) -> np.ndarray:
     """World position of the centre of mass at an object pose."""
-    return np.asarray(pose[:2], float) + _rot(pose[2]) @ np.asarray(com_body, float)
+    return np.asarray(pose[:2], float) + rotation(pose[2]) @ np.asarray(com_body, float)
 
 
 def angle_step(th0: float, th1: float) -> float:
     """th1 - th0 wrapped to [-pi, pi)."""
-    return (th1 - th0 + math.pi) % (2 * math.pi) - math.pi
+    return wrap(th1 - th0)
 
 
 def segment_profile(bounds: Sequence[Tuple[float, float, float]]) -> Tuple[float, float, float]:
