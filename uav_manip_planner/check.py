@@ -55,18 +55,12 @@ def _near(points: np.ndarray, boxes: np.ndarray, pad: float = 0.0) -> np.ndarray
 
 def penetration(a: np.ndarray, b: np.ndarray) -> float:
     """Overlap depth of two convex polygons by separating axes (0 when apart or touching)."""
-    depth = math.inf
-    for poly in (a, b):
-        e = _following(poly) - poly
-        normals = np.stack([e[:, 1], -e[:, 0]], axis=1)
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-        for n in normals:
-            pa, pb = a @ n, b @ n
-            overlap = min(pa.max() - pb.min(), pb.max() - pa.min())
-            if overlap <= 0:
-                return 0.0
-            depth = min(depth, overlap)
-    return depth
+    e = np.concatenate((_following(a) - a, _following(b) - b))
+    normals = np.stack([e[:, 1], -e[:, 0]], axis=1)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    pa, pb = a @ normals.T, b @ normals.T  # every vertex on every edge normal of either polygon
+    overlap = np.minimum(pa.max(axis=0) - pb.min(axis=0), pb.max(axis=0) - pa.min(axis=0))
+    return 0.0 if overlap.min() <= 0 else float(overlap.min())
 
 
 def _log(p0, p1):
