@@ -6,6 +6,7 @@ import pytest
 
 from uav_manip_planner import api, se2
 from uav_manip_planner.check import check_plan
+from uav_manip_planner.drone_paths import waypoint_friction_use
 from uav_manip_planner.contacts import Contact
 from uav_manip_planner.path_improvement import _coarse_to_fine
 from uav_manip_planner.steering import _TOUCH, _carry_modes, _same_contact
@@ -537,3 +538,24 @@ def test_the_path_lands_on_the_goal_where_its_last_motion_reaches_it():
     assert se2.distance(end(short), sc.goal) == pytest.approx(0.1, abs=1e-6)
     assert se2.distance(end(landed), sc.goal) < 1e-9
     assert check_plan(landed) == [] and landed["waypoints"][-1]["contacts"][0]["mode"] == "fixed"
+
+
+def test_sticking_contacts_keep_a_friction_reserve_where_the_forces_allow():
+    """The friction reserve (path_improvement._friction_reserve, kept by the smoothing): a pivot of
+    square_with_single_drone 5 whose least-norm forces ride the edge of the corner's cone takes
+    forces of the same poses and modes that leave a fifth of its friction unused, where there are
+    any; where the geometry allows none (the tip's first waypoints, near flat), the use is no more
+    than before. The plan stays valid."""
+    sc = api.load_scenario("square_with_single_drone", "5")
+    plain = api.plan(sc, seed=0, options=PLANNERS["default"].with_overrides(friction_reserve=0.0)).document
+    kept = api.plan(sc, seed=0).document
+    assert PLANNERS["default"].friction_reserve == 0.2
+    assert [w["object_pose"] for w in plain["waypoints"]] == [w["object_pose"] for w in kept["waypoints"]]
+    assert [[c["mode"] for c in w["contacts"] if c["type"] == "environment"] for w in plain["waypoints"]] == \
+        [[c["mode"] for c in w["contacts"] if c["type"] == "environment"] for w in kept["waypoints"]]
+    before = [waypoint_friction_use(w) for w in plain["waypoints"]]
+    after = [waypoint_friction_use(w) for w in kept["waypoints"]]
+    assert all(a <= max(b, 0.8) + 1e-6 for a, b in zip(after, before))
+    over = lambda uses: sum(u > 0.8 + 1e-6 for u in uses)  # noqa: E731
+    assert over(after) <= over(before) - 3
+    assert check_plan(kept) == []

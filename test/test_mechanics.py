@@ -460,3 +460,30 @@ def test_the_refusal_told_is_the_placement_closest_to_the_limits():
                    f"{sc.drones[j].max_thrust} N"
     with m.watching_refusals():
         assert m.closest_refusal() is None
+
+
+def test_a_tip_from_flat_by_the_top_middle_is_on_the_edge_of_its_cone():
+    """square_with_single_drone: a unit square tipped about its front corner from flat by one cable at
+    the top middle. About the corner, mg w/2 = F_x h + F_y w/2, and the corner carries F_x along and
+    mg - F_y against the table: |f_t| / f_n = w / (2 h) = 0.5 whatever the cable does, which is mu
+    (0.5). The forces use all of the corner's friction, and no forces keep a reserve; tipped by 0.3
+    rad, the least-norm forces still use 90% of it, and forces of the same modes that keep a fifth
+    in reserve exist."""
+    sc = load_scenario("square_with_single_drone", "5")
+    m = mc.Mechanics(sc)
+    st = m.state([1.0, 0.5, 0.0])
+    front = max(range(len(st.env)), key=lambda i: st.env[i].point[0])
+    modes = tuple("fixed" if i == front else "separate" for i in range(len(st.env))) + ("strained",)
+    lam = m.solve_forces(st, modes)
+    assert np.linalg.norm(residual(st, lam)) < 1e-6
+    assert mc.friction_use(st, modes, lam) == pytest.approx(1.0, abs=1e-6)
+    assert m.solve_forces_reserved(st, modes, 0.05) is None
+    th = -0.3
+    c = np.array([1.5, 0.0]) + se2.rotation(th) @ np.array([-0.5, 0.5])  # the front corner stays at (1.5, 0)
+    tipped = m.state([c[0], c[1], th])
+    assert len(tipped.env) == 1
+    modes = ("fixed", "strained")
+    reserved = m.solve_forces_reserved(tipped, modes, 0.2)
+    assert reserved is not None and np.linalg.norm(residual(tipped, reserved)) < 1e-6
+    assert mc.friction_use(tipped, modes, reserved) == pytest.approx(0.8, abs=1e-6)
+    assert mc.friction_use(tipped, modes, m.solve_forces(tipped, modes)) > 0.85  # least norm: near the edge

@@ -168,11 +168,12 @@ def measure(waypoints: List[dict], drones: List[dict], shortest: Optional[List[f
 
 
 def forces_towards(mech: Mechanics, state: PoseState, modes: Modes, targets: np.ndarray,
-                   eps: float = 1e-6) -> Optional[np.ndarray]:
+                   eps: float = 1e-6, reserve: float = 0.0) -> Optional[np.ndarray]:
     """(3.21) with the cable forces as close as the modes allow to the given world forces, one per
     drone (a loose cable's is zero by its mode): min sum_j |f_j - c_j|^2 + eps |lambda|^2 under the
-    constraints (3.17)-(3.20) of the modes, f_j = S_j lambda the cable force of drone j."""
-    A, b, C, l = force_constraints(state, modes)
+    constraints (3.17)-(3.20) of the modes, f_j = S_j lambda the cable force of drone j; fixed
+    contacts within (1 - reserve) mu."""
+    A, b, C, l = force_constraints(state, modes, reserve)
     n = A.shape[1]
     H = 2.0 * eps * np.eye(n)
     g = np.zeros(n)
@@ -180,6 +181,17 @@ def forces_towards(mech: Mechanics, state: PoseState, modes: Modes, targets: np.
         H += 2.0 * S.T @ S
         g -= 2.0 * S.T @ np.asarray(c, float)
     return mech.solver.solve(H, g, A, b, C, l)
+
+
+def waypoint_friction_use(w: dict) -> float:
+    """The largest |f_t| / (mu f_n) over a waypoint's fixed environment contacts (world forces and
+    normals of the document), 0 without any."""
+    use = 0.0
+    for c in w["contacts"]:
+        if c["type"] == "environment" and c["mode"] == "fixed":
+            (fx, fy), (nx, ny) = c["force"], c["normal"]
+            use = max(use, abs(fx * ny - fy * nx) / max(c["mu"] * (fx * nx + fy * ny), 1e-12))
+    return use
 
 
 def _local_length(pos: np.ndarray, k: int, p: np.ndarray) -> float:
@@ -193,9 +205,11 @@ def _local_length(pos: np.ndarray, k: int, p: np.ndarray) -> float:
 
 
 def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: float = math.inf,
-           sweeps: int = SWEEPS, deadline: float = math.inf) -> List[dict]:
+           sweeps: int = SWEEPS, deadline: float = math.inf, friction_reserve: float = 0.0) -> List[dict]:
     """The waypoints with the drones' paths pulled tight (module docstring); a new list, whose
-    unchanged waypoints are the given dicts themselves (the changed ones are new).
+    unchanged waypoints are the given dicts themselves (the changed ones are new). A waypoint's
+    fixed contacts use no more of their friction than before or than 1 - ``friction_reserve``,
+    whichever is more (the planner's friction reserve is kept).
 
     ``waypoint_dict(mech, state, modes, lam, drone_state)`` builds a waypoint
     (plan_io.waypoint_dict). No waypoint is changed after ``deadline`` (time.perf_counter())."""
@@ -228,7 +242,8 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
             tension = [float(np.linalg.norm(c["force"])) for c in w["contacts"] if c["type"] == "attachment"]
             wanted = np.array([f * (t - a) / max(1e-12, float(np.linalg.norm(t - a)))
                                for f, t, a in zip(tension, target, attach)])
-            lam = forces_towards(mech, st, modes, wanted)
+            reserve = 1.0 - min(1.0, max(waypoint_friction_use(w), 1.0 - friction_reserve))
+            lam = forces_towards(mech, st, modes, wanted, reserve=reserve)
             if lam is None:
                 continue
             ds = mech.drones(st, modes, lam, target)

@@ -183,12 +183,13 @@ def cable_force_maps(state: PoseState) -> List[np.ndarray]:
     return out
 
 
-def force_constraints(state: PoseState, modes: Modes):
+def force_constraints(state: PoseState, modes: Modes, reserve: float = 0.0):
     """(3.17), (3.18), (3.19) as the system (3.20): A lambda = b, C lambda >= l.
 
     Per contact i (lambda_i = (x, y) in its frame): separate or loose, x = y = 0; fixed,
     y >= margin and -mu y <= x <= mu y; right-slide (left-slide), x = -mu y (x = mu y) and
-    y >= margin; strained, -y >= margin."""
+    y >= margin; strained, -y >= margin. With ``reserve`` r, a fixed contact's cone is
+    narrowed to (1 - r) mu."""
     n = 2 * len(state.contacts)
     eq, ineq = [], []  # (contact, coefficient of x, coefficient of y, bound)
     for i, (c, m) in enumerate(zip(state.contacts, modes)):
@@ -196,7 +197,8 @@ def force_constraints(state: PoseState, modes: Modes):
         if m in ("separate", "loose"):
             eq += [(i, 1.0, 0.0), (i, 0.0, 1.0)]
         elif m == "fixed":
-            ineq += [(i, 0.0, 1.0, FORCE_MARGIN), (i, -1.0, mu, 0.0), (i, 1.0, mu, 0.0)]
+            mu_s = mu * (1.0 - reserve)
+            ineq += [(i, 0.0, 1.0, FORCE_MARGIN), (i, -1.0, mu_s, 0.0), (i, 1.0, mu_s, 0.0)]
         elif m == "right-slide":
             eq.append((i, 1.0, mu))
             ineq.append((i, 0.0, 1.0, FORCE_MARGIN))
@@ -417,6 +419,15 @@ class Mechanics:
             if within is not None:
                 return within, self.drones(state, modes, within, previous)
         return lam, ds
+
+    def solve_forces_reserved(self, state: PoseState, modes: Modes, reserve: float) -> Optional[np.ndarray]:
+        """(3.21) with every fixed contact's force within (1 - reserve) mu of its normal force
+        instead of mu (:func:`force_constraints`), or None."""
+        red = self.solver.reduce(*force_constraints(state, modes, reserve))
+        if red is None:
+            return None
+        n = len(red.x0)
+        return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
 
     def solve_forces_towards(self, state: PoseState, modes: Modes, directions: np.ndarray,
                              eps: float = 1e-6) -> Optional[np.ndarray]:
@@ -682,6 +693,17 @@ def thrust_sector_rows(max_thrust: float, max_tilt: float, chords: int = SECTOR_
         rows.append((-math.sin(mid), -math.cos(mid)))  # (sin m, cos m) . T <= max_thrust cos(half)
         lo.append(-max_thrust * math.cos(half))
     return np.array(rows), np.array(lo)
+
+
+def friction_use(state: PoseState, modes: Modes, lam: np.ndarray) -> float:
+    """The largest |f_t| / (mu f_n) over the fixed environment contacts (0 without any): 1 on the edge
+    of a friction cone."""
+    use = 0.0
+    for i, m in enumerate(modes[:len(state.env)]):
+        if m == "fixed":
+            x, y = lam[2 * i], lam[2 * i + 1]
+            use = max(use, abs(x) / max(state.env[i].mu * y, 1e-12))
+    return use
 
 
 def state_attachments(state: PoseState) -> np.ndarray:

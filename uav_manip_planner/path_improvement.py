@@ -17,6 +17,8 @@ extension (steering.Steering.extend_along).
 - Effort pass (``lighten``). Each edge of the path takes the forces of least
   thrust that fit (the environment carries what it can), keeping poses and
   environment modes.
+- Friction reserve (``friction_reserve``). Then a sticking contact on the
+  edge of its cone is moved inside it where forces of the same modes allow.
 """
 from __future__ import annotations
 
@@ -39,7 +41,8 @@ class PathImprovement:
     """The goal from contact events, shortcuts and the effort pass of a found path."""
 
     def improve_path(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
-        """The goal from the contact events near it, the shortcut pass, then the effort pass (6.3)."""
+        """The goal from the contact events near it, the shortcut pass, the landing on the goal, then
+        the effort pass (6.3) and the friction reserve."""
         if self.opt.event_goals:
             path = self._goal_from_events(path, deadline)
         if self.opt.shortcut and len(path) >= 3:
@@ -48,7 +51,40 @@ class PathImprovement:
             path = self._land_on_goal(path, deadline)
         if self.opt.lighten:
             self._lighten(path)
+        if self.opt.friction_reserve > 0:
+            self._friction_reserve(path)
         return path
+
+    def _friction_reserve(self, path: List[int]) -> None:
+        """Sticking contacts off the edge of their cones where the forces allow it. The poses and modes
+        of the path stay; an edge whose fixed contact uses more than 1 - ``friction_reserve`` of its
+        friction (|f_t| > (1 - r) mu f_n) takes the least-norm forces of the same modes within
+        (1 - r) mu (mechanics.solve_forces_reserved) where there are any, its drones are valid and
+        stay within max_drone_jump of the waypoints before and after it (the goal's hold
+        included). A pivot planned on the edge of its cone slips at the first disturbance; the
+        search keeps the full cone (narrowing it there loses motions the drones need)."""
+        r = self.opt.friction_reserve
+        jump = self.opt.max_drone_jump
+        for k in range(1, len(path)):
+            node, before = self.nodes[path[k]], self.nodes[path[k - 1]]
+            if node.parent != path[k - 1] or node.motion is not None or node.modes is None:
+                continue
+            st = self.mech.state(before.pose)
+            if mc.friction_use(st, node.modes, node.forces) <= 1.0 - r + 1e-9:
+                continue
+            lam = self.mech.solve_forces_reserved(st, node.modes, r)
+            if lam is None:
+                continue
+            prev = before.drones.positions if before.drones is not None else node.drones.positions
+            ds = self.mech.drones(st, node.modes, lam, prev)
+            if not ds.valid or (before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump)):
+                continue
+            if k + 1 < len(path):
+                if not self.mech.flight_ok(ds.positions, self.nodes[path[k + 1]].drones.positions, jump):
+                    continue
+            elif self.mech.static_hold(self.mech.state(node.pose), ds.positions, jump) is None:
+                continue
+            node.forces, node.drones = lam, ds
 
     def _land_on_goal(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
         """The path on to the goal pose itself, where a direct extension from its last waypoint lands
