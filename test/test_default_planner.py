@@ -559,3 +559,36 @@ def test_sticking_contacts_keep_a_friction_reserve_where_the_forces_allow():
     over = lambda uses: sum(u > 0.8 + 1e-6 for u in uses)  # noqa: E731
     assert over(after) <= over(before) - 3
     assert check_plan(kept) == []
+
+
+def test_a_carry_that_ends_above_a_resting_goal_lands_on_it():
+    """site_local: the carry reaches the goal radius in the air, 0.11 from a goal that rests on the
+    ground. The landing goes down until the object touches the ground at the goal pose: the contact
+    event, found by bisection, ends it a few 1e-5 before the exact pose, within 1e-3 (landings
+    that had to end exactly on it stayed in the air). The last waypoint rests there with both
+    corners fixed, and the stats say how far the plan ends from the goal."""
+    sc = api.load_scenario("site_local", "across")
+    hover = api.plan(sc, seed=0, options=PLANNERS["default"].with_overrides(goal_landing=False)).document
+    landed = api.plan(sc, seed=0).document
+    end = lambda doc: np.asarray(doc["waypoints"][-1]["object_pose"])  # noqa: E731
+    assert se2.distance(end(hover), sc.goal) > 0.1
+    assert [c["type"] for c in hover["waypoints"][-1]["contacts"]] == ["attachment", "attachment"]
+    assert se2.distance(end(landed), sc.goal) < 1e-3
+    assert landed["stats"]["end_goal_distance"] == pytest.approx(se2.distance(end(landed), sc.goal, 1.0))
+    last = landed["waypoints"][-1]["contacts"]
+    assert [c["mode"] for c in last if c["type"] == "environment"] == ["fixed", "fixed"]
+    assert all(c["force"][1] > 0 for c in last if c["type"] == "environment")
+    assert check_plan(landed) == []
+
+
+def test_the_landing_on_the_goal_goes_on_past_the_goal_radius():
+    """square_over_hill 1, seed 0: the path enters the goal radius 0.175 from the goal, more than a
+    step away; the landing takes two equal steps from there onto the goal pose, where the search
+    itself stops at the first waypoint within the radius."""
+    d = api.plan("square_over_hill", "1", seed=0).document
+    g, radius = d["request"]["goal"], d["request"]["goal_radius"]
+    dist = [se2.distance(w["object_pose"], g) for w in d["waypoints"]]
+    inside = [i for i, x in enumerate(dist) if x < radius]
+    assert inside == list(range(inside[0], len(dist)))  # once in, the path stays in
+    assert dist[inside[0]] > PLANNERS["default"].step and len(inside) >= 3
+    assert dist[-1] < 1e-3 and check_plan(d) == []

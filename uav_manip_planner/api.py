@@ -9,7 +9,7 @@ from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import drone_paths, feasibility, plan_io
+from . import drone_paths, feasibility, plan_io, se2
 from .mechanics import Mechanics, total_thrust
 from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner
 from .qp import QPSolver
@@ -123,8 +123,9 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     request = {"w_r": opts.w_r, "seed": int(seed), "time_limit": time_limit}
 
     def document(wps, extra):
+        end = {"end_goal_distance": se2.distance(wps[-1]["object_pose"], q1, opts.w_r)} if wps else {}
         return plan_io.build_document(sc, result, mech, opts.name, request, wps,
-                                      extra_stats={**path_metrics(wps, sc), **extra})
+                                      extra_stats={**path_metrics(wps, sc), **end, **extra})
     deadline = math.inf if time_limit is None else started + float(time_limit)
     if not waypoints:
         doc = document(waypoints, {})
@@ -160,7 +161,6 @@ def path_metrics(waypoints: List[dict], scenario: Scenario) -> dict:
     drone path length and the largest drone jump between consecutive waypoints."""
     if not waypoints:
         return {}
-    from . import se2
     effort = length = jump = 0.0
     for a, b in zip(waypoints, waypoints[1:]):
         ds = se2.distance(a["object_pose"], b["object_pose"])

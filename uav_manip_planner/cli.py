@@ -201,8 +201,9 @@ def _main(argv: Optional[List[str]] = None) -> int:
     if live is not None:
         live.publish_plan(result.document, result.tree)
     s = result.document["stats"]
+    ends = f", ends {s['end_goal_distance']:.3f} from the goal" if "end_goal_distance" in s else ""
     print(f"{'success' if result.success else 'no plan'}: {result.reason}; {s['planning_time_s']:.2f} s, "
-          f"{s['tree_nodes']} nodes ({s['path_nodes']} in path); results in {out}")
+          f"{s['tree_nodes']} nodes ({s['path_nodes']} in path){ends}; results in {out}")
     if live is not None:
         live.wait_and_close()
     return status

@@ -35,6 +35,9 @@ from .planner import dijkstra_path
 from .steering import _touches_new
 
 _QUICK_PROBES = 3  # motion probes of a shortcut attempt before its first step is checked
+_GOAL_LANDING_TOL = 1e-3
+"""How close (3.9) a landing on the goal ends: where the object touches down on the goal pose, the
+extension stops at the contact event, found by bisection a few 1e-5 before the exact pose."""
 
 
 class PathImprovement:
@@ -276,7 +279,7 @@ class PathImprovement:
 
     def connect(self, a: int, target, after: Optional[int], max_cost: float = math.inf) -> Optional[List[int]]:
         """Nodes of a direct extension from node a that lands exactly on pose target at a cost
-        below ``max_cost``, or None.
+        below ``max_cost``, or None (on the goal itself: within _GOAL_LANDING_TOL).
 
         The drones at the landing may not jump to those of the next edge (from target to node
         ``after``); without ``after`` (the path's end) they must allow the target's static hold
@@ -309,8 +312,9 @@ class PathImprovement:
             size = len(self.nodes)
             added = self.extend_along(a, st, env_modes, v_o, target, "full", allow_duplicate=True,
                                       first=first, max_cost=max_cost, reach=math.inf,
-                                      even=self.opt.even_steps)
-            ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < 1e-9
+                                      even=self.opt.even_steps, exact=True)
+            ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < \
+                (_GOAL_LANDING_TOL if np.array_equal(target, self.goal) else 1e-9)
             if ok:
                 landing = self.nodes[added[-1]].drones.positions
                 if after is not None:

@@ -149,10 +149,12 @@ def summary_text(doc: dict) -> str:
         f"nodes in tree: {s['tree_nodes']}",
         f"nodes in path: {s['path_nodes']}",
         f"sampled nodes: {s['sampled_nodes']}",
-        f"min distance to goal: {s['min_goal_distance']:.4f}",
+        f"min distance to goal: {s['min_goal_distance']:.4f}  (the tree's closest node)",
         f"QP solves: {s['qp_solves']}"
         + (f"  ({1e6 * s['qp_time_s'] / s['qp_solves']:.1f} us each)" if s.get("qp_solves") else ""),
     ]
+    if "end_goal_distance" in s:
+        lines.append(f"distance to goal at the end: {s['end_goal_distance']:.4f}  (the last waypoint)")
     for k in ("effort", "drone_path_length", "drone_path_shortest", "drone_path_ratio", "drone_reversals",
               "drone_path_length_unsmoothed", "drone_reversals_unsmoothed", "max_drone_jump", "duration_s"):
         if k in s:

@@ -257,13 +257,16 @@ class Steering:
     def extend_along(self, i_from: int, st: PoseState, env_modes: Tuple[str, ...], v_o, target,
                      kind: str, deadline=None, allow_duplicate: bool = False,
                      first=None, max_cost: float = math.inf, reach: Optional[float] = None,
-                     even: bool = False) -> List[int]:
+                     even: bool = False, exact: bool = False) -> List[int]:
         """Follow one environment mode from node i_from towards target; return the nodes added.
 
         ``first``: the forces already found for the first step (modes, lambda, drones). The
         extension stops before a node whose cost would reach ``max_cost``, and after ``reach`` of
         travel (default: goal_extension towards the goal, max_extension elsewhere). ``even``:
-        steps of equal length, at most a step each, onto the target (a shortcut's landing)."""
+        steps of equal length, at most a step each, onto the target (a shortcut's landing).
+        ``exact``: the extension goes on to the target (a shortcut's, or the goal itself) where the
+        search would stop on the way, within the goal radius or in the air where the tree already
+        is."""
         added: List[int] = []
         parent = i_from
         prev_att, prev_drones = self._edge_state(self.nodes[i_from], len(st.att))
@@ -330,9 +333,9 @@ class Steering:
                 break  # a contact appeared: the next expansion picks the new modes
             if dt >= self.opt.vb_time - 1e-12 or se2.distance(q_new, target, self.opt.w_r) < 1e-9:
                 break  # reached the target
-            if se2.distance(q_new, self.goal, self.opt.w_r) < self.goal_radius and self.can_hold(idx):
+            if not exact and se2.distance(q_new, self.goal, self.opt.w_r) < self.goal_radius and self.can_hold(idx):
                 break  # a goal: the run loop takes it
-            if to_goal and self.opt.goal_cover_radius > 0 and not new_state.env and \
+            if to_goal and not exact and self.opt.goal_cover_radius > 0 and not new_state.env and \
                     self._covered(q_new, size0, i_from):
                 break  # in the air where the tree already is: its own goal extensions were tried
             env_modes = _carry_modes(st, env_modes, new_state)
