@@ -42,6 +42,17 @@ def planner_options(name: str, **overrides) -> PlannerOptions:
     return PLANNERS[name].with_overrides(**overrides) if overrides else PLANNERS[name]
 
 
+def options_for(scenario: Scenario, options: PlannerOptions) -> PlannerOptions:
+    """The planner options with the variant's own overrides (its ``options`` field); ScenarioError
+    naming the file and the variant's field for an unknown option or a value of the wrong kind."""
+    if not scenario.options:
+        return options
+    try:
+        return options.with_overrides(**scenario.options)
+    except ValueError as e:
+        raise ScenarioError(f"{scenario.source}: variants.{scenario.variant}.options: {e}") from None
+
+
 def _pose(value, field: str) -> np.ndarray:
     try:
         q = np.asarray(value, dtype=float).reshape(-1)
@@ -109,7 +120,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     """
     started = time.perf_counter()
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, str(variant))
-    opts = options or planner_options(planner)
+    opts = options_for(sc, options or planner_options(planner))
     if qp_backend:
         opts = opts.with_overrides(qp_backend=qp_backend)
     q0 = sc.start if start is None else _pose(start, "start")

@@ -107,7 +107,8 @@ def make_request(scenario, variant: str, planner: str, seed: int, time_limit: fl
     start_q = np.asarray(start, dtype=float).reshape(-1)
     goal_q = np.asarray(goal, dtype=float).reshape(-1)
     radius = goal_radius if goal_radius is not None else float(scenario.goal_radius)
-    api.check_request(scenario, start_q, goal_q, radius, options=api.planner_options(planner), time_limit=time_limit)
+    api.check_request(scenario, start_q, goal_q, radius,
+                      options=api.options_for(scenario, api.planner_options(planner)), time_limit=time_limit)
     return PlanRequest(scenario, str(variant), planner, int(seed), float(time_limit), start_q, goal_q,
                        goal_radius, tuple(extra_key), context, text)
 
