@@ -370,7 +370,8 @@ def test_kill_9_of_a_recording_node_leaves_only_readable_logs(ros_env, client, t
             assert not list(rec.glob("**/*.part")), "stale .part files survived a node start"
             assert all(any(d.iterdir()) for d in rec.iterdir() if d.is_dir()), "an empty bag folder survived"
             if i == KILLS:  # the last node: left to finish, once a first answer shows the requests reach it
-                assert _answered_once(client, cli, request(sc.start, sc.goal)), "the last node never answered"
+                assert _answered_once(client, cli, request(sc.start, sc.goal)), \
+                    f"the last node never answered (alive: {node.alive()}); its log ends:\n{node.text()[-3000:]}"
             futures = [cli.call_async(request(sc.start, sc.goal - np.array([0.05 * k, 0.0, 0.0])))
                        for k in range(5)]
             if i == KILLS:
