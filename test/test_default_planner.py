@@ -592,3 +592,34 @@ def test_the_landing_on_the_goal_goes_on_past_the_goal_radius():
     assert inside == list(range(inside[0], len(dist)))  # once in, the path stays in
     assert dist[inside[0]] > PLANNERS["default"].step and len(inside) >= 3
     assert dist[-1] < 1e-3 and check_plan(d) == []
+
+
+def test_samples_stay_in_the_air_while_the_tree_is_in_contact_more_than_its_share():
+    """balance_samples: a sample is lowered onto the environment with probability contact_samples
+    only while at most that share of the tree's edges move in contact; the count of those edges
+    follows every node added and removed (a whole search of wall_crossing over, its shortcuts and
+    splices included)."""
+    from uav_manip_planner.planner import make_planner
+    sc = api.load_scenario("wall_crossing", "over")
+    opt = PLANNERS["default"]
+    rrt = make_planner(sc, opt, sc.start, sc.goal, sc.goal_radius, 0, Mechanics(sc))
+    rrt.run(time_limit=10.0)
+    assert rrt._in_contact == sum(rrt._moves_in_contact(n) for n in rrt.nodes)
+
+    def lowered(k: int) -> float:
+        """The share of k random samples (the goal, the goal bias's, left out) resting on the environment."""
+        rrt.stats.sampled_nodes = 1  # past the first sample, the goal
+        out = n = 0
+        while n < k:
+            q = rrt.sample()
+            if np.array_equal(q, rrt.goal):
+                continue
+            n += 1
+            rest = rrt.mech.detector.rest_height(q[0], q[2])
+            out += rest is not None and abs(q[1] - rest) < 1e-12
+        return out / k
+    rrt._in_contact = len(rrt.nodes)  # all of the tree in contact: every sample in the air
+    assert lowered(200) == 0
+    rrt._in_contact = 0  # none: about contact_samples of them on the environment
+    assert 0.55 < lowered(200) < 0.85
+    assert opt.contact_samples == 0.7 and opt.balance_samples

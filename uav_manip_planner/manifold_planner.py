@@ -53,6 +53,11 @@ from .planner import RRT, Node
 from .steering import Steering
 
 
+BALANCE_MIN_NODES = 20
+"""balance_samples: below this many nodes a tree's share of contact has nothing to say (its first
+slide alone is all of it)."""
+
+
 class ManifoldRRT(Steering, PathImprovement, RRT):
     """Contact-mode RRT with extension to the manifold (Steering), pruned modes, costs, and
     smoothing and shortcuts of the found path (PathImprovement)."""
@@ -60,6 +65,7 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
         super().__init__(*args, **kwargs)
         self._fails: List[int] = [0]
         self._goal_tried = set()  # nodes already extended towards the goal
+        self._in_contact = 0  # nodes whose edge moves in contact (balance_samples)
         w = self.sc.obj.mass + sum(d.mass for d in self.sc.drones)
         self._weight = max(1e-9, w * self.sc.gravity)
 
@@ -74,7 +80,13 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
         idx = super().add_node(node, allow_duplicate)
         if idx is not None:
             self._fails.append(0)
+            self._in_contact += self._moves_in_contact(node)
         return idx
+
+    def _moves_in_contact(self, node: Node) -> bool:
+        """Whether the edge into node moves the object in contact (an environment mode other than
+        separate)."""
+        return node.modes is not None and any(m != "separate" for m in node.modes[:len(node.modes) - len(self.sc.drones)])
 
     def _twin(self, i: int, node: Node) -> bool:
         """Whether node i, near the new node, stands for it: it costs no more, is not a dead end,
@@ -105,11 +117,15 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
         """The first sample is the goal (a direct attempt first), then as the report's planner, but
         a sample that is not the goal is lowered onto the environment with probability
         ``contact_samples`` (contacts.ContactDetector.rest_height): a resting pose at the sampled
-        x and angle."""
+        x and angle. With ``balance_samples``, not while more than that share of the tree's edges
+        move in contact: the samples then stay in the air until the tree's share falls back."""
         if self.opt.goal_first and self.stats.sampled_nodes == 0:
             return self.goal.copy()
         q = super().sample()
         share = 1.0 if self.sc.require_contact else self.opt.contact_samples  # where every node touches
+        if self.opt.balance_samples and share < 1.0 and len(self.nodes) > BALANCE_MIN_NODES and \
+                self._in_contact > share * len(self.nodes):
+            share = 0.0  # the tree is in contact more than its share already: this sample stays in the air
         if share > 0 and not np.array_equal(q, self.goal) and self.rng.random() < share:
             y = self.mech.detector.rest_height(q[0], q[2])
             if y is not None and self.in_bounds((q[0], y)):
@@ -182,5 +198,6 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
         return jumping if allow_jump else None
 
     def _truncate(self, size: int) -> None:
+        self._in_contact -= sum(self._moves_in_contact(n) for n in self.nodes[size:])
         del self.nodes[size:]
         del self._fails[size:]

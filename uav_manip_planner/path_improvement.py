@@ -346,7 +346,9 @@ class PathImprovement:
         end = self.nodes[added[-1]]
         nb = self.nodes[b]
         nb.parent = end.parent
+        self._in_contact -= self._moves_in_contact(nb)
         nb.modes, nb.drones, nb.forces, nb.motion = end.modes, end.drones, end.forces, end.motion
+        self._in_contact += self._moves_in_contact(nb)
         delta = end.cost - nb.cost
         self._shift_costs(b, delta)
         self._truncate(added[-1])  # the landing node is b now
