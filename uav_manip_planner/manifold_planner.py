@@ -23,7 +23,9 @@ effort pass of 6.3).
   on what is below it. Uniform samples are mostly in the air, where one or
   two cables cannot hold a turned object; resting ones pull the tree
   towards poses the world holds, and the rest in the air lead it over
-  obstacles.
+  obstacles. With ``balance_samples``, samples stay in the air while more
+  than that share of the tree's edges move in contact: a tree that has
+  filled the ground in front of an obstacle grows upwards.
 - Goal connection. After each extension towards a sample, the new node
   closest to the goal (angle weighted twice, ``goal_w_r``) is extended
   towards the goal. Such an extension stops
