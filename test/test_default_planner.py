@@ -623,3 +623,19 @@ def test_samples_stay_in_the_air_while_the_tree_is_in_contact_more_than_its_shar
     rrt._in_contact = 0  # none: about contact_samples of them on the environment
     assert 0.55 < lowered(200) < 0.85
     assert opt.contact_samples == 0.7 and opt.balance_samples
+
+
+def test_a_goal_no_direct_landing_reaches_is_set_down_from_above():
+    """ramp_to_platform rest-on-ramp: the goal rests on the ramp, turned with it; no direct extension
+    from where the path enters the goal radius lands there, so the path goes to the goal's pose one
+    step higher and straight down onto the ramp: the last waypoint rests on the goal (within the
+    landing's 1e-3), both corners fixed, and the one before it hangs exactly above it."""
+    sc = api.load_scenario("ramp_to_platform", "rest-on-ramp")
+    d = api.plan(sc, seed=0).document
+    above = sc.goal + np.array([0.0, PLANNERS["default"].step, 0.0])
+    w = d["waypoints"]
+    assert se2.distance(w[-2]["object_pose"], above) < 1e-9
+    assert [c["type"] for c in w[-2]["contacts"]] == ["attachment", "attachment"]
+    assert se2.distance(w[-1]["object_pose"], sc.goal) < 1e-3
+    assert [c["mode"] for c in w[-1]["contacts"] if c["type"] == "environment"] == ["fixed", "fixed"]
+    assert check_plan(d) == []

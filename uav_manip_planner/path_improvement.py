@@ -93,13 +93,23 @@ class PathImprovement:
         """The path on to the goal pose itself, where a direct extension from its last waypoint lands
         there exactly, every new waypoint valid and the goal held at the end (:meth:`connect`): the
         search stops at the first waypoint within the goal radius, often most of a radius short of
-        the goal; the radius is a tolerance, and a flown plan keeps it for its own error. Unchanged
-        where no such extension exists (the goal's angle out of reach of the last motion, say)."""
+        the goal; the radius is a tolerance, and a flown plan keeps it for its own error. Where no
+        direct extension lands there, the path goes to the goal's pose one ``step`` higher and from
+        there straight down onto the goal (a load set down from above: a plank pivoted on one block
+        is lifted level, then laid across both). Unchanged where neither lands."""
         last = path[-1]
         if deadline() or se2.distance(self.nodes[last].pose, self.goal, self.opt.w_r) < 1e-9:
             return path
         size = len(self.nodes)
         added = self.connect(last, self.goal, None)
+        if not added:  # from above: to the goal's pose one step higher, then straight down onto it
+            self._truncate(size)
+            above = self.goal + np.array([0.0, self.opt.step, 0.0])
+            if self.in_bounds(above) and self.check_validity(above) is not None:
+                first = self.connect(last, above, None)
+                if first:
+                    second = self.connect(first[-1], self.goal, None)
+                    added = first + second if second else None
         if not added:
             self._truncate(size)
             return path
