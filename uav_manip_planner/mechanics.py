@@ -375,14 +375,16 @@ class Mechanics:
     def solve_forces(self, state: PoseState, modes: Modes) -> Optional[np.ndarray]:
         """(3.21): the contact forces of least norm that hold the object in the given modes
         (memoised per state and modes)."""
-        def least_norm():
-            red = self.force_reduction(state, modes)
-            if red is None:
-                return None
-            n = len(red.x0)
-            return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
-        lam = _memoised(self._forces, state, modes, least_norm)
+        lam = _memoised(self._forces, state, modes, lambda: self._least_norm(self.force_reduction(state, modes)))
         return None if lam is None else lam.copy()
+
+    def _least_norm(self, red) -> Optional[np.ndarray]:
+        """The least-norm point (3.21) of constraints reduced by QPSolver.reduce (None: none, or the
+        reduction found them contradictory)."""
+        if red is None:
+            return None
+        n = len(red.x0)
+        return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
 
     def solve_forces_within_limits(self, state: PoseState, modes: Modes) -> Optional[np.ndarray]:
         """(3.21) with the drone limits of section 3.2.3 as constraints: the least-norm forces of the
@@ -398,11 +400,7 @@ class Mechanics:
                 N, lo = thrust_sector_rows(d.max_thrust, d.max_tilt)
                 rows.append(N @ S)  # N (f + m g e_y) >= lo
                 bounds.append(lo - N @ np.array([0.0, d.mass * g]))
-            red = self.solver.reduce(A, b, np.vstack(rows), np.concatenate(bounds))
-            if red is None:
-                return None
-            n = len(red.x0)
-            return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
+            return self._least_norm(self.solver.reduce(A, b, np.vstack(rows), np.concatenate(bounds)))
         lam = _memoised(self._forces, state, (modes, "within limits"), within)
         return None if lam is None else lam.copy()
 
@@ -423,11 +421,7 @@ class Mechanics:
     def solve_forces_reserved(self, state: PoseState, modes: Modes, reserve: float) -> Optional[np.ndarray]:
         """(3.21) with every fixed contact's force within (1 - reserve) mu of its normal force
         instead of mu (:func:`force_constraints`), or None."""
-        red = self.solver.reduce(*force_constraints(state, modes, reserve))
-        if red is None:
-            return None
-        n = len(red.x0)
-        return self.solver.solve_reduced(red, np.eye(n), np.zeros(n))
+        return self._least_norm(self.solver.reduce(*force_constraints(state, modes, reserve)))
 
     def solve_forces_towards(self, state: PoseState, modes: Modes, directions: np.ndarray,
                              eps: float = 1e-6) -> Optional[np.ndarray]:
