@@ -103,15 +103,13 @@ class PathImprovement:
         size = len(self.nodes)
         added = self.connect(last, self.goal, None)
         if not added:  # from above: to the goal's pose one step higher, then straight down onto it
-            self._truncate(size)
             above = self.goal + np.array([0.0, self.opt.step, 0.0])
             if self.in_bounds(above) and self.check_validity(above) is not None:
                 first = self.connect(last, above, None)
-                if first:
-                    second = self.connect(first[-1], self.goal, None)
-                    added = first + second if second else None
+                second = self.connect(first[-1], self.goal, None) if first else None
+                added = first + second if second else None
         if not added:
-            self._truncate(size)
+            self._truncate(size)  # the stretch to above the goal where none goes down from there
             return path
         return path + added
 
