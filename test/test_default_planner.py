@@ -181,9 +181,12 @@ def test_contact_samples_are_resting_poses():
 def test_effort_pass_lowers_effort_and_keeps_the_path():
     """The effort pass (lighten) changes forces and attachment modes only: the same poses and
     environment modes, a valid plan, drone jumps within the bound, less effort; on the rugged
-    surface the second cable goes slack where the first can drag the square alone."""
+    surface the second cable goes slack where the first can drag the square alone. (Without
+    stable_slides: such a drag on one cable is not stable, and the default planner keeps both
+    cables taut there, test_stability.py.)"""
     docs = {flag: api.plan("slide_square_on_rugged_surface", "1-on-surface", seed=0,
-                           options=api.planner_options("default", lighten=flag)).document for flag in (False, True)}
+                           options=api.planner_options("default", lighten=flag, stable_slides=False)).document
+            for flag in (False, True)}
     plain, light = docs[False]["waypoints"], docs[True]["waypoints"]
     assert [w["object_pose"] for w in plain] == [w["object_pose"] for w in light]
     env = lambda w: [c["mode"] for c in w["contacts"] if c["type"] == "environment"]
@@ -261,8 +264,8 @@ def test_tipping_sticks_where_it_can():
     that slides, when that motion is nearly as good; friction that holds is within its cone and
     the drone pulls less than with the sliding pivot."""
     sticking = api.plan("square_with_single_drone", "2", planner="default", seed=0)
-    sliding = api.plan("square_with_single_drone", "2",
-                       options=api.planner_options("default", stick_preference=0.0), seed=0)
+    sliding = api.plan("square_with_single_drone", "2",  # a sliding pivot on one cable is not stable
+                       options=api.planner_options("default", stick_preference=0.0, stable_slides=False), seed=0)
     assert sticking.success and sliding.success and check_plan(sticking.document) == []
     env = lambda w: [c["mode"] for c in w["contacts"] if c["type"] == "environment"]
     first = env(sticking.document["waypoints"][0])
@@ -390,7 +393,7 @@ def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
                for j in range(i + 2, len(poses0)))
 
 
-@pytest.mark.parametrize("seed", [36, 44, 7])
+@pytest.mark.parametrize("seed", [7, 30, 39])
 def test_goal_tries_from_contact_events_make_the_bump_plan_cheaper(seed):
     """square_over_bump 1: on these seeds the search's first way to the goal is a dear one (turning
     the square past the quarter turn and back, or tipping it the other way first); goal

@@ -182,13 +182,13 @@ def test_a_file_read_again_is_its_current_text_and_the_callers_own(tmp_path):
 
 def test_a_variants_options_override_the_planner_and_bad_ones_name_the_field(tmp_path):
     """A variant's ``options`` are planner option overrides for that variant (api.options_for): a
-    coarser step makes fewer waypoints of the same drag; an unknown option or a value
+    coarser step makes fewer waypoints of the same motion; an unknown option or a value
     of the wrong kind is refused naming the file, the variant's field, the option and the value."""
     from uav_manip_planner import api
     text = GOOD.replace('''  "1": {start: [0.5, 0.5, 0.0], goal: [2.0, 0.5, 0.0]}''', '''\
   plain: {start: [0.5, 0.5, 0.0], goal: [4.0, 0.5, 0.0]}
   coarse: {start: [0.5, 0.5, 0.0], goal: [4.0, 0.5, 0.0],
-           options: {step: 0.3}}
+           options: {step: 0.3, translation_step: 0.6}}
   bad: {start: [0.5, 0.5, 0.0], goal: [4.0, 0.5, 0.0], options: {stepp: 0.1}}
   wrong: {start: [0.5, 0.5, 0.0], goal: [4.0, 0.5, 0.0], options: {step: big}}''')
     path = write(tmp_path, text)

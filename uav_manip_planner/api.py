@@ -155,6 +155,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
             from .check import check_plan
             smoothed = drone_paths.smooth(mech, waypoints, plan_io.waypoint_dict, result.max_drone_jump,
                                           friction_reserve=opts.friction_reserve,
+                                          stable_slides=opts.stable_slides,
                                           deadline=deadline - SMOOTH_BUDGET * float(time_limit or 0.0))
             moved = any(a is not b for a, b in zip(smoothed, waypoints))
             after = drone_paths.measure(smoothed, drones, before.shortest)

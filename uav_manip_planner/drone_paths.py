@@ -35,6 +35,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from . import stability
 from .mechanics import Mechanics, PoseState, Modes, cable_force_maps, drone_jump, force_constraints
 from .se2 import rotation
 
@@ -205,11 +206,13 @@ def _local_length(pos: np.ndarray, k: int, p: np.ndarray) -> float:
 
 
 def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: float = math.inf,
-           sweeps: int = SWEEPS, deadline: float = math.inf, friction_reserve: float = 0.0) -> List[dict]:
+           sweeps: int = SWEEPS, deadline: float = math.inf, friction_reserve: float = 0.0,
+           stable_slides: bool = False) -> List[dict]:
     """The waypoints with the drones' paths pulled tight (module docstring); a new list, whose
     unchanged waypoints are the given dicts themselves (the changed ones are new). A waypoint's
     fixed contacts use no more of their friction than before or than 1 - ``friction_reserve``,
-    whichever is more (the planner's friction reserve is kept).
+    whichever is more (the planner's friction reserve is kept); with ``stable_slides`` a slide's
+    new forces keep it stable (stability.slide_holds), as the planner's own.
 
     ``waypoint_dict(mech, state, modes, lam, drone_state)`` builds a waypoint
     (plan_io.waypoint_dict). No waypoint is changed after ``deadline`` (time.perf_counter())."""
@@ -247,7 +250,7 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
             if lam is None:
                 continue
             ds = mech.drones(st, modes, lam, target)
-            if not ds.valid:
+            if not ds.valid or (stable_slides and not stability.slide_holds(mech.scenario, st, modes, lam, ds.positions)):
                 continue
             if any(drone_jump(pos[i], ds.positions) > max_jump for i in (k - 1, k + 1) if 0 <= i < n):
                 continue

@@ -49,6 +49,7 @@ import numpy as np
 
 from . import se2
 from . import mechanics as mc
+from . import stability
 from .mechanics import Modes, PoseState
 from .path_improvement import PathImprovement
 from .planner import RRT, Node
@@ -191,6 +192,8 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
                 continue
             lam, ds = held
             if not ds.valid:
+                continue
+            if self.opt.stable_slides and not stability.slide_holds(self.sc, st, modes, lam, ds.positions):
                 continue
             if previous_drones is not None and not self.mech.flight_ok(previous_drones, ds.positions,
                                                                       self.opt.max_drone_jump):

@@ -30,6 +30,7 @@ import numpy as np
 
 from . import se2
 from . import mechanics as mc
+from . import stability
 from .mechanics import PoseState
 from .planner import dijkstra_path
 from .steering import _touches_new
@@ -80,7 +81,7 @@ class PathImprovement:
                 continue
             prev = before.drones.positions if before.drones is not None else node.drones.positions
             ds = self.mech.drones(st, node.modes, lam, prev)
-            if not ds.valid or (before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump)):
+            if not ds.valid or not self._slide_holds(st, node.modes, lam, ds) or (before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump)):
                 continue
             if k + 1 < len(path):
                 if not self.mech.flight_ok(ds.positions, self.nodes[path[k + 1]].drones.positions, jump):
@@ -88,6 +89,10 @@ class PathImprovement:
             elif self.mech.static_hold(self.mech.state(node.pose), ds.positions, jump) is None:
                 continue
             node.forces, node.drones = lam, ds
+
+    def _slide_holds(self, st: PoseState, modes, lam, ds) -> bool:
+        """With ``stable_slides``, forces of a slide keep it stable (stability.slide_holds), as in the search."""
+        return not self.opt.stable_slides or stability.slide_holds(self.sc, st, modes, lam, ds.positions)
 
     def _land_on_goal(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
         """The path on to the goal pose itself, where a direct extension from its last waypoint lands
@@ -178,7 +183,7 @@ class PathImprovement:
                         mc.total_thrust(node.drones.thrusts) - 1e-9:
                     continue  # no forces, or no less thrust: the drones need not be placed
                 ds = self.mech.drones(st, env + att, lam, prev)
-                if ds.valid:
+                if ds.valid and self._slide_holds(st, env + att, lam, ds):
                     options[k].append((env + att, lam, ds))
         hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
 

@@ -84,6 +84,7 @@ class PlannerOptions:
     goal_landing: bool = False
     friction_reserve: float = 0.0
     balance_samples: bool = False
+    stable_slides: bool = False
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         """A copy with the given options; ValueError naming the option, the value and why, for an
@@ -129,7 +130,8 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               stick_preference=0.5, stick_merge=2e-3, translation_step=0.3,
                               merge_radius=0.02, event_goals=20, event_radius=3.0,
                               shortcut_events=True, level_landing=0.1, even_steps=True, lift_steer=True,
-                              goal_landing=True, friction_reserve=0.2, balance_samples=True),
+                              goal_landing=True, friction_reserve=0.2, balance_samples=True,
+                              stable_slides=True),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (steering.Steering.quasi_dynamic_step).
