@@ -642,3 +642,36 @@ def test_a_goal_no_direct_landing_reaches_is_set_down_from_above():
     assert se2.distance(w[-1]["object_pose"], sc.goal) < 1e-3
     assert [c["mode"] for c in w[-1]["contacts"] if c["type"] == "environment"] == ["fixed", "fixed"]
     assert check_plan(d) == []
+
+
+def test_a_goal_no_straight_landing_reaches_is_reached_along_the_contact_manifold(monkeypatch):
+    """square_with_single_drone 5, seed 11: the path enters the goal radius 0.15 short of the goal
+    with the square leaning on its corner; no straight motion lands on the goal from there (nor
+    from above: one cable cannot hold the tipped square in the air). The search's own extension
+    towards the goal pivots it flat as it slides, and a direct landing from its end reaches the
+    goal (within the landing's 1e-3), the last waypoint held on both corners. Without the moves
+    the plan ends where it entered the radius."""
+    from uav_manip_planner.path_improvement import PathImprovement
+    sc = api.load_scenario("square_with_single_drone", "5")
+    d = api.plan(sc, seed=11).document
+    assert se2.distance(d["waypoints"][-1]["object_pose"], sc.goal) < 1e-3
+    assert [c["mode"] for c in d["waypoints"][-1]["contacts"] if c["type"] == "environment"] == ["fixed", "fixed"]
+    assert check_plan(d) == []
+    monkeypatch.setattr(PathImprovement, "_land_in_moves", lambda self, last, deadline: None)
+    before = api.plan(sc, seed=11).document
+    assert se2.distance(before["waypoints"][-1]["object_pose"], sc.goal) > 0.1
+
+
+def test_a_landing_that_comes_close_but_not_onto_the_goal_ends_where_it_came_closest(monkeypatch):
+    """square_with_single_drone 5, seed 8: the moves towards the goal end a few mm from it (the last
+    touchdown stops at the contact event) and no direct landing goes on from there; the path ends
+    at that waypoint, held motionless, instead of 0.12 short of the goal: within 0.01 of it and at
+    most half as far as where the path entered the goal radius."""
+    sc = api.load_scenario("square_with_single_drone", "5")
+    d = api.plan(sc, seed=8).document
+    end = d["stats"]["end_goal_distance"]
+    assert 1e-3 < end < 0.01
+    assert check_plan(d) == []
+    from uav_manip_planner.path_improvement import PathImprovement
+    monkeypatch.setattr(PathImprovement, "_land_in_moves", lambda self, last, deadline: None)
+    assert api.plan(sc, seed=8).document["stats"]["end_goal_distance"] > max(0.1, 2 * end)

@@ -12,8 +12,8 @@ extension (steering.Steering.extend_along).
   that lands exactly on a later waypoint, every new waypoint valid, and costs
   less.
 - Landing on the goal (``goal_landing``). The path goes on from its last
-  waypoint, within the goal radius, to the goal pose itself where a direct
-  extension lands there.
+  waypoint, within the goal radius, to the goal pose itself: by a direct
+  extension, from above, or in moves along the contact manifold.
 - Effort pass (``lighten``). Each edge of the path takes the forces of least
   thrust that fit (the environment carries what it can), keeping poses and
   environment modes.
@@ -36,6 +36,8 @@ from .planner import dijkstra_path
 from .steering import _touches_new
 
 _QUICK_PROBES = 3  # motion probes of a shortcut attempt before its first step is checked
+_LANDING_MOVES = 3  # extensions towards the goal of a landing in moves (_land_in_moves)
+_LANDING_TRIES = 3  # waypoints of each, the closest to the goal first, from which a direct landing is tried
 _GOAL_LANDING_TOL = 1e-3
 """How close (3.9) a landing on the goal ends: where the object touches down on the goal pose, the
 extension stops at the contact event, found by bisection a few 1e-5 before the exact pose."""
@@ -101,7 +103,7 @@ class PathImprovement:
         the goal; the radius is a tolerance, and a flown plan keeps it for its own error. Where no
         direct extension lands there, the path goes to the goal's pose one ``step`` higher and from
         there straight down onto the goal (a load set down from above: a plank pivoted on one block
-        is lifted level, then laid across both). Unchanged where neither lands."""
+        is lifted level, then laid across both). Where neither lands, in moves (:meth:`_land_in_moves`)."""
         last = path[-1]
         if deadline() or se2.distance(self.nodes[last].pose, self.goal, self.opt.w_r) < 1e-9:
             return path
@@ -115,8 +117,52 @@ class PathImprovement:
                 added = first + second if second else None
         if not added:
             self._truncate(size)  # the stretch to above the goal where none goes down from there
-            return path
-        return path + added
+            added = self._land_in_moves(last, deadline)
+        return path + added if added else path
+
+    def _land_in_moves(self, last: int, deadline: Callable[[], bool]) -> Optional[List[int]]:
+        """A landing on the goal in a few moves, where neither straight one lands there: the search's
+        own extension towards the goal (along the modes' manifolds, not straight: a square leaning
+        on one corner pivots flat as it slides), on past the goal radius, then a direct landing from
+        one of its waypoints closest to the goal; where none lands, the same again from the
+        closest, while it comes closer (at most _LANDING_MOVES extensions). Where no move lands on
+        the goal, the path ends at the waypoint of these moves closest to it, if that is held
+        motionless and at most half as far from the goal as ``last``. The nodes from ``last`` on,
+        or None with the tree as it was."""
+        size = len(self.nodes)
+        start, best = last, self.goal_distance(self.nodes[last].pose)
+        closest = None
+        for _ in range(_LANDING_MOVES):
+            new = sorted(self.extend(start, self.goal, deadline, exact=True),
+                         key=lambda i: self.goal_distance(self.nodes[i].pose))
+            for k in new[:_LANDING_TRIES]:
+                if deadline():
+                    break
+                if se2.distance(self.nodes[k].pose, self.goal, self.opt.w_r) < _GOAL_LANDING_TOL:
+                    landed = self.mech.static_hold(self.mech.state(self.goal), self.nodes[k].drones.positions,
+                                                   self.opt.max_drone_jump) is not None
+                    second = [] if landed else None
+                else:
+                    second = self.connect(k, self.goal, None)
+                if second is not None:
+                    return self._chain(last, k) + second
+                if closest is None and self.goal_distance(self.nodes[k].pose) <= 0.5 * best and self.can_hold(k):
+                    closest = k  # the first found is the closest of its move, and moves come closer
+            if not new or deadline() or self.goal_distance(self.nodes[new[0]].pose) >= best:
+                break
+            start, best = new[0], self.goal_distance(self.nodes[new[0]].pose)
+        if closest is not None:
+            return self._chain(last, closest)
+        self._truncate(size)
+        return None
+
+    def _chain(self, a: int, b: int) -> List[int]:
+        """The nodes from a (excluded) down the tree to its descendant b."""
+        out = []
+        while b != a:
+            out.append(b)
+            b = self.nodes[b].parent
+        return out[::-1]
 
     def _goal_from_events(self, path: List[int], deadline: Callable[[], bool]) -> List[int]:
         """Once a path is found: goal extensions from the tree's contact events (nodes where the

@@ -166,7 +166,10 @@ class Steering:
             v = np.array([v[0], v[1], 0.0])
         return v
 
-    def extend(self, i_near: int, q_rand, deadline: Optional[Callable[[], bool]] = None) -> List[int]:
+    def extend(self, i_near: int, q_rand, deadline: Optional[Callable[[], bool]] = None,
+               exact: bool = False) -> List[int]:
+        """Extend node i_near towards q_rand along the motions closest to the wanted one (at most
+        motions_to_try of them); ``exact`` as in :meth:`extend_along`."""
         near = self.nodes[i_near]
         st = self.mech.state(near.pose)
         added: List[int] = []
@@ -210,7 +213,7 @@ class Steering:
                 if first is None and not self.opt.quasi_dynamic:
                     continue
                 new = self.extend_along(i_near, st, env_modes, twists[env_modes], q_rand, kind, deadline,
-                                        first=first)
+                                        first=first, exact=exact)
                 added += new
                 extended += bool(new)
                 break
