@@ -250,7 +250,9 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
             if lam is None:
                 continue
             ds = mech.drones(st, modes, lam, target)
-            if not ds.valid or (stable_slides and not stability.slide_holds(mech.scenario, st, modes, lam, ds.positions)):
+            if not ds.valid:
+                continue
+            if stable_slides and not stability.slide_holds(mech.scenario, st, modes, lam, ds.positions):
                 continue
             if any(drone_jump(pos[i], ds.positions) > max_jump for i in (k - 1, k + 1) if 0 <= i < n):
                 continue

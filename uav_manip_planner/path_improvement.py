@@ -83,7 +83,9 @@ class PathImprovement:
                 continue
             prev = before.drones.positions if before.drones is not None else node.drones.positions
             ds = self.mech.drones(st, node.modes, lam, prev)
-            if not ds.valid or not self._slide_holds(st, node.modes, lam, ds) or (before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump)):
+            if not ds.valid or not self._slide_holds(st, node.modes, lam, ds):
+                continue
+            if before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump):
                 continue
             if k + 1 < len(path):
                 if not self.mech.flight_ok(ds.positions, self.nodes[path[k + 1]].drones.positions, jump):

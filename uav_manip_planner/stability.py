@@ -22,8 +22,8 @@ quasi-static (velocities zero) about the equilibrium,
 with M the object's inertia, Q_g its weight, W the constraint forces' directions (the friction's
 included), give the accelerations a along B and the constraint forces lambda at any pose q of the
 constraint manifold (a least-squares solve of 3 equations). At the equilibrium a = 0. Near it,
-a = A e for a displacement e along B; A is found by differences. The
-equilibrium is stable when every eigenvalue of A has a real part below -``STABLE_RATE`` (the
+a = A e for a displacement e along B; A is found by forward differences. The equilibrium is
+stable when every eigenvalue of A has a real part below -``STABLE_RATE`` (the
 displacement then oscillates about the equilibrium at a frequency of at least sqrt(STABLE_RATE), a
 period of at most 2 pi s); d = 0 (the object held rigidly by its constraints) is stable.
 
@@ -32,7 +32,7 @@ The decision and its measurements are in docs/decisions.md ("Stable slides").
 from __future__ import annotations
 
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import List, Sequence, Tuple
 
 import numpy as np
 
