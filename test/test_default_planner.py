@@ -675,3 +675,27 @@ def test_a_landing_that_comes_close_but_not_onto_the_goal_ends_where_it_came_clo
     from uav_manip_planner.path_improvement import PathImprovement
     monkeypatch.setattr(PathImprovement, "_land_in_moves", lambda self, last, deadline: None)
     assert api.plan(sc, seed=8).document["stats"]["end_goal_distance"] > max(0.1, 2 * end)
+
+
+def test_a_landing_whose_sliding_contact_leaves_its_surface_is_refused():
+    """steering._contacts_follow asks of a motion what check_plan asks of consecutive waypoints: a
+    square sliding right on the table moves its corners along the table in the slide's direction;
+    lifted by 5 cm, moved the other way, or with a fixed corner that moves, it does not. On a
+    user's world (test/data/shelf_lower.yaml, seed 2), a landing that went on with the slide down
+    a bookcase's front face past its end (the corner 3 cm off the face) made a plan check_plan
+    refuses; such a landing is refused, and the plan is valid."""
+    from pathlib import Path
+    from uav_manip_planner.mechanics import Mechanics
+    from uav_manip_planner.steering import _contacts_follow
+    m = Mechanics(api.load_scenario("square_on_surface", "1"))
+    st = m.state([1.0, 0.5, 0.0])
+    slide = ("right-slide",) * len(st.env)
+    tol = m.scenario.max_penetration
+    assert _contacts_follow(st, slide, [1.1, 0.5, 0.0], tol)
+    assert not _contacts_follow(st, slide, [1.1, 0.55, 0.0], tol)
+    assert not _contacts_follow(st, slide, [0.9, 0.5, 0.0], tol)
+    assert not _contacts_follow(st, ("fixed",) * len(st.env), [1.001, 0.5, 0.0], tol)
+    assert _contacts_follow(st, ("separate",) * len(st.env), [1.0, 0.6, 0.0], tol)
+    path = str(Path(__file__).parent / "data" / "shelf_lower.yaml")
+    r = api.plan(path, "down-the-front", seed=2, time_limit=20)
+    assert r.success and check_plan(r.document) == []

@@ -424,6 +424,8 @@ class Steering:
         if dt is None or not clear:
             return []
         q = se2.integrate(st.q, v, dt)
+        if not _contacts_follow(st, node.modes, q, self.sc.max_penetration):
+            return []  # a contact the motion keeps has left its surface on the way (slid off its end)
         landed = self.check_validity(q)
         if landed is None or self.mech.static_hold(landed, node.drones.positions, self.opt.max_drone_jump) is None:
             return []
@@ -431,6 +433,25 @@ class Steering:
         idx = self.add_node(Node(q, node.parent, node.modes, node.drones, node.forces,
                                  parent.cost + self.edge_cost(length, node.drones.thrusts), node.motion))
         return [] if idx is None else [idx]
+
+
+def _contacts_follow(st: PoseState, modes: Sequence[str], q, tolerance: float) -> bool:
+    """Whether the motion from st to pose q moves each environment contact as its mode says, as
+    check.check_plan asks of consecutive waypoints: a fixed one stays (1e-5), a sliding one moves
+    along its surface (within ``tolerance`` of it) in its direction."""
+    r0, r1 = se2.rotation(st.q[2]), se2.rotation(q[2])
+    for c, m in zip(st.env, modes):
+        if m not in ("fixed", "right-slide", "left-slide"):
+            continue
+        d = (np.asarray(q[:2]) + r1 @ c.point) - (st.q[:2] + r0 @ c.point)
+        n = r0 @ c.normal
+        along = d[0] * n[1] - d[1] * n[0]  # along the contact frame's x axis (n_y, -n_x)
+        if m == "fixed":
+            if math.hypot(d[0], d[1]) > 1e-5:
+                return False
+        elif abs(d @ n) > tolerance or (along if m == "right-slide" else -along) <= 0.0:
+            return False
+    return True
 
 
 def _touches_new(st: PoseState, q, cs) -> bool:
