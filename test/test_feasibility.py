@@ -6,7 +6,8 @@ import time
 import numpy as np
 import pytest
 
-from uav_manip_planner import api
+from uav_manip_planner import api, feasibility
+from uav_manip_planner.mechanics import Mechanics
 from uav_manip_planner.scenario import list_variants, load_scenario
 
 REFUSED = [(s, v) for s, v in list_variants() if load_scenario(s, v).expect == "refused"]
@@ -88,3 +89,23 @@ def test_the_search_leaves_a_share_and_a_reserve_of_the_time_limit():
     assert search_budget(1.5) == pytest.approx(1.4)
     assert search_budget(0.1) == pytest.approx(0.05)
     assert all(0.5 * t <= search_budget(t) < t for t in (0.01, 0.2, 1.0, 3.3, 100.0))
+
+
+def test_a_goal_against_a_wall_the_drones_cannot_hang_at_is_kept_for_the_poses_beside_it():
+    """A user's T slid into a corner (test/data/tee_corner_bar.yaml): at the goal the right drone's
+    attachment is on the wall's face, and the least-norm forces put the drone inside the wall, so
+    the goal itself is not held. A pose beside it, resting on the floor a little off the wall, is:
+    the request is not refused, and the plan ends within the goal radius, valid."""
+    from pathlib import Path
+    from uav_manip_planner import api
+    from uav_manip_planner.check import check_plan
+    path = str(Path(__file__).parent / "data" / "tee_corner_bar.yaml")
+    sc = api.load_scenario(path, "slide-into-corner")
+    mech = Mechanics(sc)
+    assert "inside the environment" in feasibility.pose_problem(mech, sc.goal)
+    beside = [q for q in feasibility.goal_candidates(mech, sc.goal, 0.2, 1.0)
+              if abs(q[2] - sc.goal[2]) < 1e-12 and abs(q[1] - sc.goal[1]) < 1e-9 and q[0] < sc.goal[0]]
+    assert any(feasibility.pose_problem(mech, q) is None for q in beside)
+    r = api.plan(path, "slide-into-corner", seed=0, time_limit=20)
+    assert r.success and check_plan(r.document) == []
+    assert r.document["stats"]["end_goal_distance"] < 0.2

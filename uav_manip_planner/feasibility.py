@@ -5,8 +5,9 @@
   environment where the variant requires it, and held motionless by some
   contact mode within the drone limits (mechanics.Mechanics.static_hold).
 - The goal: the same, for some pose within the goal radius of it (the goal
-  itself, the poses resting on the environment under it, the level hangs of a
-  single cable, and a fixed set of poses spread over the goal ball). A plan
+  itself, the poses resting on the environment under it and beside it, the
+  level hangs of a single cable, and a fixed set of poses spread over the
+  goal ball). A plan
   must end held motionless, so a goal with no such pose near it has no plan.
 - Some motion leaves the start: the planner's own extension from the start
   towards the goal and a dozen nearby poses adds a node (every contact mode
@@ -116,18 +117,20 @@ def hang_angle(scenario: Scenario, j: int) -> float:
 
 def goal_candidates(mech: Mechanics, goal, radius: float, w_r: float) -> List[np.ndarray]:
     """Poses within the goal radius (3.9) that a plan may end on, the likeliest first: the goal, the
-    poses resting on the environment under it at angles within the radius, the level hangs of each
-    single cable (attachment straight above the centre of mass), and GOAL_SAMPLES poses spread over
-    the ball (a fixed sequence)."""
+    poses resting on the environment under it at angles within the radius and, at its angle, beside
+    it (a goal against a wall, where the drones cannot hang: a pose a little off it can be held),
+    the level hangs of each single cable (attachment straight above the centre of mass), and
+    GOAL_SAMPLES poses spread over the ball (a fixed sequence)."""
     sc = mech.scenario
     goal = np.asarray(goal, float)
     out = [goal]
     turn = radius / max(w_r, 1e-9)
-    for dth in np.linspace(-turn, turn, 9) * 0.999:
-        th = se2.wrap(goal[2] + dth)
-        y = mech.detector.rest_height(goal[0], th)
+    resting = [(goal[0], se2.wrap(goal[2] + dth)) for dth in np.linspace(-turn, turn, 9) * 0.999]
+    resting += [(goal[0] + dx, goal[2]) for dx in np.linspace(-radius, radius, 9) * 0.999 if dx]
+    for x, th in resting:
+        y = mech.detector.rest_height(x, th)
         if y is not None:
-            out.append(np.array([goal[0], y, th]))
+            out.append(np.array([x, y, th]))
     for j in range(len(sc.drones)):
         out.append(np.array([goal[0], goal[1], hang_angle(sc, j)]))
     rng = np.random.default_rng(0)
