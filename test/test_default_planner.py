@@ -699,3 +699,21 @@ def test_a_landing_whose_sliding_contact_leaves_its_surface_is_refused():
     path = str(Path(__file__).parent / "data" / "shelf_lower.yaml")
     r = api.plan(path, "down-the-front", seed=2, time_limit=20)
     assert r.success and check_plan(r.document) == []
+
+
+def test_a_landing_in_moves_goes_on_through_poses_the_tree_already_has(monkeypatch):
+    """square_with_single_drone 2, seed 0: the landing's first move towards the goal is one the
+    search has made already from the same waypoint; the landing adds it again as its own path and
+    goes on to the goal (within 2e-3). Refused as a duplicate, as the search's own extensions are,
+    the landing stops there and the plan ends short of the goal."""
+    from uav_manip_planner.steering import Steering
+    d = api.plan("square_with_single_drone", "2", seed=0).document
+    assert d["stats"]["end_goal_distance"] < 2e-3 and check_plan(d) == []
+    along = Steering.extend_along
+
+    def no_duplicates(self, *args, **kw):
+        if kw.get("reach") is None:  # extend()'s calls (connect passes its own reach)
+            kw["allow_duplicate"] = False
+        return along(self, *args, **kw)
+    monkeypatch.setattr(Steering, "extend_along", no_duplicates)
+    assert api.plan("square_with_single_drone", "2", seed=0).document["stats"]["end_goal_distance"] > 2e-3

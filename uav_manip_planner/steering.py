@@ -169,7 +169,8 @@ class Steering:
     def extend(self, i_near: int, q_rand, deadline: Optional[Callable[[], bool]] = None,
                exact: bool = False) -> List[int]:
         """Extend node i_near towards q_rand along the motions closest to the wanted one (at most
-        motions_to_try of them); ``exact`` as in :meth:`extend_along`."""
+        motions_to_try of them); ``exact`` as in :meth:`extend_along`, and a pose the tree already
+        has is added again (a landing's path, not the search's exploration)."""
         near = self.nodes[i_near]
         st = self.mech.state(near.pose)
         added: List[int] = []
@@ -213,7 +214,7 @@ class Steering:
                 if first is None and not self.opt.quasi_dynamic:
                     continue
                 new = self.extend_along(i_near, st, env_modes, twists[env_modes], q_rand, kind, deadline,
-                                        first=first, exact=exact)
+                                        allow_duplicate=exact, first=first, exact=exact)
                 added += new
                 extended += bool(new)
                 break
