@@ -374,7 +374,7 @@ def test_a_node_near_a_cheaper_one_is_not_added():
     assert add([0, 2.0 * radius, 0], 0.01) == size + 3  # farther than the radius
 
 
-@pytest.mark.parametrize("seed", [0, 3, 7])
+@pytest.mark.parametrize("seed", [0, 3, 6])
 def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
     """square_over_bump 1: without merge_radius these seeds' paths pivot the square up and back
     down on the bump's edge (a pose visited twice, 1e-3 apart); no waypoint now comes back within
@@ -393,7 +393,7 @@ def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
                for j in range(i + 2, len(poses0)))
 
 
-@pytest.mark.parametrize("seed", [7, 30, 39])
+@pytest.mark.parametrize("seed", [20, 25, 38])
 def test_goal_tries_from_contact_events_make_the_bump_plan_cheaper(seed):
     """square_over_bump 1: on these seeds the search's first way to the goal is a dear one (turning
     the square past the quarter turn and back, or tipping it the other way first); goal

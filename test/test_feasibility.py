@@ -109,3 +109,29 @@ def test_a_goal_against_a_wall_the_drones_cannot_hang_at_is_kept_for_the_poses_b
     r = api.plan(path, "slide-into-corner", seed=0, time_limit=20)
     assert r.success and check_plan(r.document) == []
     assert r.document["stats"]["end_goal_distance"] < 0.2
+
+
+def test_a_drone_with_no_room_where_its_cable_points_leans_its_cable():
+    """The same T in the corner (test/data/tee_corner_bar.yaml), held by the default planner's
+    mechanics (lean_cables): the right drone, which the least-norm forces put inside the wall,
+    hangs from a cable leaned off the wall, the floor's friction taking the sideways pull; the
+    forces hold the T (3.20), the drone is clear of the wall, and a start in the corner, refused
+    without the leaning, plans and is valid."""
+    from pathlib import Path
+    from uav_manip_planner import api, mechanics as mc
+    from uav_manip_planner.check import check_plan
+    path = str(Path(__file__).parent / "data" / "tee_corner_bar.yaml")
+    sc = api.load_scenario(path, "pull-out-of-corner")
+    assert "inside the environment" in feasibility.pose_problem(Mechanics(sc), sc.start)
+    mech = Mechanics(sc, lean_cables=True)
+    st = mech.state(sc.start)
+    modes, lam, ds = mech.static_hold(st)
+    assert np.linalg.norm(st.G @ lam + st.F_e) < 1e-6
+    assert ds.valid and ds.positions[1][0] < 4.0 - sc.drones[1].radius
+    up = ds.cable_forces[1] / np.linalg.norm(ds.cable_forces[1])
+    assert up[0] < -0.05  # leaned away from the wall (the least-norm cable leans into it)
+    assert api.planner_options("default").lean_cables and not api.planner_options("report").lean_cables
+    with pytest.raises(ValueError, match="inside the environment"):
+        api.plan(path, "pull-out-of-corner", seed=0, options=api.planner_options("default", lean_cables=False))
+    r = api.plan(path, "pull-out-of-corner", seed=0, time_limit=20)
+    assert r.success and check_plan(r.document) == []

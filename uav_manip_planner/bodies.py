@@ -241,6 +241,11 @@ class Bodies:
         dx, dy = x - q[0], y - q[1]
         return not self.obj.contains(c * dx + s * dy, -s * dx + c * dy, r)
 
+    def cable_in_environment(self, a, p) -> bool:
+        """A taut cable from attachment a to drone p (world) runs through an environment shape."""
+        box = (min(a[0], p[0]), min(a[1], p[1]), max(a[0], p[0]), max(a[1], p[1]))
+        return any(segment_inside(h, a, p) for h in self.env.near(*box))
+
     def placement_problem(self, q, attachments: np.ndarray, positions: np.ndarray,
                           taut: Sequence[bool]) -> Optional[str]:
         """Why the drones at ``positions`` (world) with cables from ``attachments`` (world) at object pose
@@ -258,8 +263,7 @@ class Bodies:
         c, s = math.cos(q[2]), math.sin(q[2])
         for j in cables:
             a, p = attachments[j], positions[j]
-            box = (min(a[0], p[0]), min(a[1], p[1]), max(a[0], p[0]), max(a[1], p[1]))
-            if any(segment_inside(h, a, p) for h in self.env.near(*box)):
+            if self.cable_in_environment(a, p):
                 return f"{self.names[j]}: its cable passes through the environment"
             ab = ((a[0] - q[0]) * c + (a[1] - q[1]) * s, -(a[0] - q[0]) * s + (a[1] - q[1]) * c)
             pb = ((p[0] - q[0]) * c + (p[1] - q[1]) * s, -(p[0] - q[0]) * s + (p[1] - q[1]) * c)

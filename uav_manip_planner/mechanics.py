@@ -127,6 +127,8 @@ def enumerate_modes(n_env: int, n_att: int, env_modes: Sequence[str] = ENV_MODES
 ATT_EXHAUSTIVE = 4
 #: A motionless hold tries every fixed/separate and strained/loose combination up to this many.
 HOLD_EXHAUSTIVE = 64
+#: rad: with ``lean_cables``, how far a cable is leaned from its least-norm direction, in order.
+LEAN_ANGLES = (0.25, -0.25, 0.5, -0.5)
 
 
 # --------------------------------------------------------------------------- state at a pose
@@ -282,9 +284,10 @@ class DroneState:
 class Mechanics:
     """The report's ConstraintCalculator (4.1.6) for one scenario."""
 
-    def __init__(self, scenario: Scenario, solver: Optional[QPSolver] = None):
+    def __init__(self, scenario: Scenario, solver: Optional[QPSolver] = None, lean_cables: bool = False):
         self.scenario = scenario
         self.solver = solver or QPSolver()
+        self.lean_cables = lean_cables  # hold_forces: lean a cable whose drone has no room where it points
         self.detector = ContactDetector(scenario)
         self.att = attachment_contacts(scenario)
         self.bodies = Bodies(scenario)
@@ -298,6 +301,7 @@ class Mechanics:
         self._thrust_objectives = Memo(MEMO_SIZE)
         self._velocity = Memo(MEMO_SIZE)
         self._motion_modes = Memo(MEMO_SIZE)
+        self._unleaned = Memo(MEMO_SIZE)  # (state key, modes) where no leaned cable gave room
         self._refusal: Optional[Tuple[float, str]] = None  # closest_refusal: (excess, reason)
         self._watching = False  # inside watching_refusals
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
@@ -416,7 +420,45 @@ class Mechanics:
             within = self.solve_forces_within_limits(state, modes)
             if within is not None:
                 return within, self.drones(state, modes, within, previous)
+        if self.lean_cables and not ds.valid and not ds.over_limit and (state.key, modes) not in self._unleaned:
+            leaned = self._leaned(state, modes, lam, previous)
+            if leaned is not None:
+                return leaned
+            if state.key:
+                self._unleaned.put((state.key, modes), True)
         return lam, ds
+
+    def _leaned(self, state: PoseState, modes: Modes, lam: np.ndarray, previous: Optional[np.ndarray]):
+        """Forces of the modes with a strained cable leaned by LEAN_ANGLES from where the least-norm
+        forces point it (the others as they are; :meth:`solve_forces_towards`): the cable of the first
+        drone that has no room there, its disc or its cable meeting the environment or the object
+        (against a wall, under an overhang), towards where it has. The first whose drones are valid,
+        as (lambda, DroneState), or None (remembered per state and modes: not tried again)."""
+        forces = self.cable_forces(state, modes, lam)
+        norm = np.hypot(forces[:, 0], forces[:, 1])
+        units = forces / np.where(norm > 0.0, norm, 1.0)[:, None]
+        attach = state.q[:2] + state_attachments(state) @ rotation(state.q[2]).T
+        n_env = len(state.env)
+        for j in range(len(state.att)):
+            if modes[n_env + j] != "strained" or norm[j] == 0.0:
+                continue
+            p = attach[j] + self._cable_lengths[j] * units[j]
+            if self.bodies.drone_clear(j, p, state.q) and not self.bodies.cable_in_environment(attach[j], p):
+                continue  # this drone has room: its cable is not the one to lean
+            for angle in LEAN_ANGLES:
+                directions = units.copy()
+                directions[j] = rotation(angle) @ units[j]
+                p = attach[j] + self._cable_lengths[j] * directions[j]
+                if not self.bodies.drone_clear(j, p, state.q) or self.bodies.cable_in_environment(attach[j], p):
+                    continue  # no room there either: no forces to look for
+                leaned = self.solve_forces_towards(state, modes, directions)
+                if leaned is None:
+                    continue
+                ds = self.drones(state, modes, leaned, previous)
+                if ds.valid:
+                    return leaned, ds
+            return None
+        return None
 
     def solve_forces_reserved(self, state: PoseState, modes: Modes, reserve: float) -> Optional[np.ndarray]:
         """(3.21) with every fixed contact's force within (1 - reserve) mu of its normal force

@@ -85,6 +85,7 @@ class PlannerOptions:
     friction_reserve: float = 0.0
     balance_samples: bool = False
     stable_slides: bool = False
+    lean_cables: bool = False
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         """A copy with the given options; ValueError naming the option, the value and why, for an
@@ -131,7 +132,7 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               merge_radius=0.02, event_goals=20, event_radius=3.0,
                               shortcut_events=True, level_landing=0.1, even_steps=True, lift_steer=True,
                               goal_landing=True, friction_reserve=0.2, balance_samples=True,
-                              stable_slides=True),
+                              stable_slides=True, lean_cables=True),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (steering.Steering.quasi_dynamic_step).
@@ -196,7 +197,7 @@ class RRT:
                  seed: int = 0, mechanics: Optional[Mechanics] = None):
         self.sc = scenario
         self.opt = options
-        self.mech = mechanics or Mechanics(scenario, QPSolver(options.qp_backend))
+        self.mech = mechanics or Mechanics(scenario, QPSolver(options.qp_backend), options.lean_cables)
         self.start = np.array(start, float)
         self.goal = np.array(goal, float)
         self.goal_radius = float(goal_radius)
