@@ -7,8 +7,8 @@
 - The goal: the same, for some pose within the goal radius of it (the goal
   itself, the poses resting on the environment under it and beside it, the
   level hangs of a single cable, and a fixed set of poses spread over the
-  goal ball). A plan
-  must end held motionless, so a goal with no such pose near it has no plan.
+  goal ball). A plan must end held motionless, so a goal with no such pose
+  near it has no plan.
 - Some motion leaves the start: the planner's own extension from the start
   towards the goal and a dozen nearby poses adds a node (every contact mode
   is tried on each).
