@@ -717,3 +717,18 @@ def test_a_landing_in_moves_goes_on_through_poses_the_tree_already_has(monkeypat
         return along(self, *args, **kw)
     monkeypatch.setattr(Steering, "extend_along", no_duplicates)
     assert api.plan("square_with_single_drone", "2", seed=0).document["stats"]["end_goal_distance"] > 2e-3
+
+
+def test_a_landing_in_moves_may_first_lead_away_from_the_goal():
+    """terrain_crossing keep-contact, seed 2: the box rests on a pebble 0.18 short of the goal on the
+    top step. Sliding on, it would leave the pebble with nothing under it (the variant must keep
+    contact); the landing first pivots it on the pebble until its far corner is down on the step,
+    further from the goal (3.9) than before, then slides it on: the plan ends within 0.01 of the
+    goal, and every waypoint is valid."""
+    d = api.plan("terrain_crossing", "keep-contact", seed=2, time_limit=20).document
+    assert check_plan(d) == []
+    goal = np.array(d["request"]["goal"])
+    far = [se2.distance(w["object_pose"], goal, 2.0) for w in d["waypoints"]]
+    near = next(i for i, x in enumerate(far) if x < 0.25)
+    assert any(b > a for a, b in zip(far[near:], far[near + 1:]))
+    assert d["stats"]["end_goal_distance"] < 0.01

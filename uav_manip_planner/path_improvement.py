@@ -127,9 +127,10 @@ class PathImprovement:
         own extension towards the goal (along the modes' manifolds, not straight: a square leaning
         on one corner pivots flat as it slides), on past the goal radius, then a direct landing from
         one of its waypoints closest to the goal; where none lands, the same again from the
-        closest, while it comes closer (at most _LANDING_MOVES extensions). Where no move lands on
-        the goal, the path ends at the waypoint of these moves closest to it, if that is held
-        motionless and at most half as far from the goal as ``last``. The nodes from ``last`` on,
+        closest (at most _LANDING_MOVES extensions; a move may first lead away, as a pivot that
+        brings a second corner down before the slide to the goal). Where no move lands on the goal,
+        the path ends at the waypoint of these moves closest to it that is held motionless and at
+        most half as far from the goal as ``last``. The nodes from ``last`` on,
         or None with the tree as it was."""
         size = len(self.nodes)
         start, best = last, self.goal_distance(self.nodes[last].pose)
@@ -148,13 +149,14 @@ class PathImprovement:
                     second = self.connect(k, self.goal, None)
                 if second is not None:
                     return self._chain(last, k) + second
-                if closest is None and self.goal_distance(self.nodes[k].pose) <= 0.5 * best and self.can_hold(k):
-                    closest = k  # the first found is the closest of its move, and moves come closer
-            if not new or deadline() or self.goal_distance(self.nodes[new[0]].pose) >= best:
+                d = self.goal_distance(self.nodes[k].pose)
+                if d <= 0.5 * best and (closest is None or d < closest[0]) and self.can_hold(k):
+                    closest = (d, k)
+            if not new or deadline():
                 break
-            start, best = new[0], self.goal_distance(self.nodes[new[0]].pose)
+            start = new[0]
         if closest is not None:
-            return self._chain(last, closest)
+            return self._chain(last, closest[1])
         self._truncate(size)
         return None
 
