@@ -301,7 +301,7 @@ class Mechanics:
         self._thrust_objectives = Memo(MEMO_SIZE)
         self._velocity = Memo(MEMO_SIZE)
         self._motion_modes = Memo(MEMO_SIZE)
-        self._unleaned = Memo(MEMO_SIZE)  # (state key, modes) where no leaned cable gave room
+        self._unleaned = Memo(MEMO_SIZE)  # (pose, modes) where no leaned cable gave room
         self._refusal: Optional[Tuple[float, str]] = None  # closest_refusal: (excess, reason)
         self._watching = False  # inside watching_refusals
         self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
@@ -420,12 +420,12 @@ class Mechanics:
             within = self.solve_forces_within_limits(state, modes)
             if within is not None:
                 return within, self.drones(state, modes, within, previous)
-        if self.lean_cables and not ds.valid and not ds.over_limit and (state.key, modes) not in self._unleaned:
+        key = (np.asarray(state.q, float).tobytes(), modes)  # the pose itself: room depends on where it is
+        if self.lean_cables and not ds.valid and not ds.over_limit and key not in self._unleaned:
             leaned = self._leaned(state, modes, lam, previous)
             if leaned is not None:
                 return leaned
-            if state.key:
-                self._unleaned.put((state.key, modes), True)
+            self._unleaned.put(key, True)
         return lam, ds
 
     def _leaned(self, state: PoseState, modes: Modes, lam: np.ndarray, previous: Optional[np.ndarray]):
@@ -433,7 +433,7 @@ class Mechanics:
         forces point it (the others as they are; :meth:`solve_forces_towards`): the cable of the first
         drone that has no room there, its disc or its cable meeting the environment or the object
         (against a wall, under an overhang), towards where it has. The first whose drones are valid,
-        as (lambda, DroneState), or None (remembered per state and modes: not tried again)."""
+        as (lambda, DroneState), or None (remembered per pose and modes: not tried again)."""
         forces = self.cable_forces(state, modes, lam)
         norm = np.hypot(forces[:, 0], forces[:, 1])
         units = forces / np.where(norm > 0.0, norm, 1.0)[:, None]
