@@ -19,6 +19,13 @@ def planned(scenario: str, variant: str, planner: str = "report", seed: int = 0)
     return api.plan(scenario, variant, planner=planner, seed=seed, time_limit=120.0)
 
 
+def front_corner_modes(state, mode: str):
+    """Modes at a pose of a square on a table: its front (rightmost) contact in ``mode``, the others
+    separate, every cable strained."""
+    front = max(range(len(state.env)), key=lambda i: state.env[i].point[0])
+    return tuple(mode if i == front else "separate" for i in range(len(state.env))) + ("strained",) * len(state.att)
+
+
 @pytest.fixture
 def plan_of():
     return planned

@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import front_corner_modes
 from uav_manip_planner import mechanics as mc
 from uav_manip_planner import se2
 from uav_manip_planner.contacts import ContactDetector
@@ -472,8 +473,7 @@ def test_a_tip_from_flat_by_the_top_middle_is_on_the_edge_of_its_cone():
     sc = load_scenario("square_with_single_drone", "5")
     m = mc.Mechanics(sc)
     st = m.state([1.0, 0.5, 0.0])
-    front = max(range(len(st.env)), key=lambda i: st.env[i].point[0])
-    modes = tuple("fixed" if i == front else "separate" for i in range(len(st.env))) + ("strained",)
+    modes = front_corner_modes(st, "fixed")
     lam = m.solve_forces(st, modes)
     assert np.linalg.norm(residual(st, lam)) < 1e-6
     assert mc.friction_use(st, modes, lam) == pytest.approx(1.0, abs=1e-6)

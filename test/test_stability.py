@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import front_corner_modes
 from uav_manip_planner import api, flight, mechanics as mc, stability
 from uav_manip_planner.scenario import load_scenario
 
@@ -59,8 +60,7 @@ def test_a_square_dragged_on_one_corner_by_its_top_middle_is_not_stable():
     sc = load_scenario("square_with_single_drone", "1")
     m = mc.Mechanics(sc)
     st = m.state([2.0, 0.5, 0.0])
-    front = max(range(len(st.env)), key=lambda i: st.env[i].point[0])
-    modes = tuple("right-slide" if i == front else "separate" for i in range(len(st.env))) + ("strained",)
+    modes = front_corner_modes(st, "right-slide")
     lam = m.solve_forces(st, modes)
     assert lam is not None
     drones = m.drones(st, modes, lam).positions

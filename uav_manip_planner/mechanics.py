@@ -89,6 +89,15 @@ def contact_rotation(n) -> np.ndarray:
     return np.array([[n[1], n[0]], [-n[0], n[1]]])
 
 
+def body_mass_matrix(obj) -> np.ndarray:
+    """The object's inertia for a body twist (v_x, v_y, omega) at the body origin, body frame: kinetic
+    energy 1/2 v^T M v, with the centre of mass c and the inertia about it of the homogeneous
+    polygons."""
+    cx, cy = obj.com
+    return obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
+        + np.diag([0.0, 0.0, obj.inertia])
+
+
 def external_wrench(q, scenario: Scenario) -> np.ndarray:
     """F_e^B(q) of (3.19): the object's weight at its centre of mass, as a body-frame wrench."""
     r = rotation(q[2])
@@ -294,7 +303,6 @@ class Mechanics:
         self._cable_lengths = np.array([d.cable_length for d in scenario.drones], float)
         self._drone_weights = np.array([[0.0, d.mass * scenario.gravity] for d in scenario.drones]).reshape(-1, 2)
         obj = scenario.obj
-        cx, cy = obj.com
         self._states = Memo(MEMO_SIZE)
         self._forces = Memo(MEMO_SIZE)
         self._force_reductions = Memo(MEMO_SIZE)
@@ -304,8 +312,7 @@ class Mechanics:
         self._unleaned = Memo(MEMO_SIZE)  # (pose, modes) where no leaned cable gave room
         self._refusal: Optional[Tuple[float, str]] = None  # closest_refusal: (excess, reason)
         self._watching = False  # inside watching_refusals
-        self._mass_matrix = obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
-            + np.diag([0.0, 0.0, obj.inertia])
+        self._mass_matrix = body_mass_matrix(obj)  # per scenario
 
     def state(self, q) -> PoseState:
         """Contacts, grasp map and external wrench at pose q (memoised by pose: a state is read-only)."""
@@ -420,12 +427,13 @@ class Mechanics:
             within = self.solve_forces_within_limits(state, modes)
             if within is not None:
                 return within, self.drones(state, modes, within, previous)
-        key = (np.asarray(state.q, float).tobytes(), modes)  # the pose itself: room depends on where it is
-        if self.lean_cables and not ds.valid and not ds.over_limit and key not in self._unleaned:
-            leaned = self._leaned(state, modes, lam, previous)
-            if leaned is not None:
-                return leaned
-            self._unleaned.put(key, True)
+        if self.lean_cables and not ds.valid and not ds.over_limit:
+            key = (np.asarray(state.q, float).tobytes(), modes)  # the pose itself: room depends on where it is
+            if key not in self._unleaned:
+                leaned = self._leaned(state, modes, lam, previous)
+                if leaned is not None:
+                    return leaned
+                self._unleaned.put(key, True)
         return lam, ds
 
     def _leaned(self, state: PoseState, modes: Modes, lam: np.ndarray, previous: Optional[np.ndarray]):
@@ -442,14 +450,15 @@ class Mechanics:
         for j in range(len(state.att)):
             if modes[n_env + j] != "strained" or norm[j] == 0.0:
                 continue
-            p = attach[j] + self._cable_lengths[j] * units[j]
-            if self.bodies.drone_clear(j, p, state.q) and not self.bodies.cable_in_environment(attach[j], p):
+            def room(u) -> bool:  # drone j a cable length along u: its disc and its cable clear
+                p = attach[j] + self._cable_lengths[j] * u
+                return self.bodies.drone_clear(j, p, state.q) and not self.bodies.cable_in_environment(attach[j], p)
+            if room(units[j]):
                 continue  # this drone has room: its cable is not the one to lean
             for angle in LEAN_ANGLES:
                 directions = units.copy()
                 directions[j] = rotation(angle) @ units[j]
-                p = attach[j] + self._cable_lengths[j] * directions[j]
-                if not self.bodies.drone_clear(j, p, state.q) or self.bodies.cable_in_environment(attach[j], p):
+                if not room(directions[j]):
                     continue  # no room there either: no forces to look for
                 leaned = self.solve_forces_towards(state, modes, directions)
                 if leaned is None:

@@ -36,6 +36,7 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
+from .mechanics import body_mass_matrix, external_wrench
 from .se2 import rotation
 
 #: s^-2: the least restoring rate (minus the largest real part of A's eigenvalues) of a stable equilibrium.
@@ -158,17 +159,23 @@ def _null_space(J: np.ndarray) -> np.ndarray:
     return vt[rank:].T
 
 
+def _world(theta: float) -> np.ndarray:
+    """The map of a body-frame twist or wrench (x, y, theta) to the world frame at angle theta."""
+    T = np.eye(3)
+    T[:2, :2] = rotation(theta)
+    return T
+
+
 def _mass_matrix(obj, theta: float) -> np.ndarray:
-    """Kinetic energy 1/2 v^T M v of the twist (x', y', theta') of the body origin, world frame."""
-    cx, cy = rotation(theta) @ obj.com
-    return obj.mass * np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [-cy, cx, cx * cx + cy * cy]]) \
-        + np.diag([0.0, 0.0, obj.inertia])
+    """Kinetic energy 1/2 v^T M v of the twist (x', y', theta') of the body origin, world frame: the
+    body frame's (mechanics.body_mass_matrix) turned by theta."""
+    T = _world(theta)
+    return T @ body_mass_matrix(obj) @ T.T
 
 
 def _weight(scenario, theta: float) -> np.ndarray:
-    cx, cy = rotation(theta) @ scenario.obj.com
-    fy = -scenario.obj.mass * scenario.gravity
-    return np.array([0.0, fy, cx * fy])
+    """The weight (3.19) as a world-frame wrench about the body origin."""
+    return _world(theta) @ external_wrench([0.0, 0.0, theta], scenario)
 
 
 def _acceleration(scenario, cons, q, basis: np.ndarray) -> np.ndarray:
