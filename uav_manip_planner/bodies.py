@@ -35,6 +35,7 @@ SPACING_TOL = 1e-9
 _FEW = 8  # up to this many shapes a loop over their boxes beats the grid
 GRID_CELL = 0.5  # m, the cell of ShapeIndex's grid
 GRID_CELLS = 200
+RANGES_KEPT = 4096  # ShapeIndex: cell ranges whose shape lists are kept
 
 
 class ShapeIndex:
@@ -49,6 +50,7 @@ class ShapeIndex:
         self.cell = max(float(cell), span / GRID_CELLS)  # a huge world: at most GRID_CELLS cells a side
         self._boxes = [(i, h.lo[0], h.lo[1], h.hi[0], h.hi[1]) for i, h in enumerate(self.planes)]
         self._grid: dict = {}
+        self._ranges: dict = {}  # (ix0, iy0, ix1, iy1) -> the shapes listed in those cells
         for i, h in enumerate(self.planes):
             for key in self._cells(h.lo[0], h.lo[1], h.hi[0], h.hi[1]):
                 self._grid.setdefault(key, []).append(i)
@@ -69,12 +71,21 @@ class ShapeIndex:
 
     def _candidates(self, x0: float, y0: float, x1: float, y1: float):
         """The polygons (ascending) listed in the grid cells the box covers: a superset of those whose
-        box meets it."""
+        box meets it. The lists of boxes that cover several cells are kept per range of cells (at
+        most RANGES_KEPT ranges, then started again)."""
         grid, c = self._grid, self.cell
         ix, iy = math.floor(x0 / c), math.floor(y0 / c)
-        if ix == math.floor(x1 / c) and iy == math.floor(y1 / c):
+        jx, jy = math.floor(x1 / c), math.floor(y1 / c)
+        if ix == jx and iy == jy:
             return grid.get((ix, iy), ())
-        return sorted({i for key in self._cells(x0, y0, x1, y1) for i in grid.get(key, ())})
+        key = (ix, iy, jx, jy)
+        found = self._ranges.get(key)
+        if found is None:
+            if len(self._ranges) >= RANGES_KEPT:
+                self._ranges.clear()
+            found = self._ranges[key] = sorted({i for cell in self._cells(x0, y0, x1, y1)
+                                                for i in grid.get(cell, ())})
+        return found
 
     def near(self, x0: float, y0: float, x1: float, y1: float) -> List[HalfPlanes]:
         """The polygons whose bounding box meets the box [x0, x1] x [y0, y1]."""
@@ -82,9 +93,15 @@ class ShapeIndex:
 
     def contains(self, x: float, y: float, tol: float = 0.0) -> bool:
         """Some polygon contains (x, y) or is within tol of it."""
-        planes = self.planes  # HalfPlanes.contains tests its polygon's box first
+        planes = self.planes
         found = range(len(planes)) if len(planes) <= _FEW else self._candidates(x - tol, y - tol, x + tol, y + tol)
-        return any(planes[i].contains(x, y, tol) for i in found)
+        for i in found:  # HalfPlanes.contains, its box test written out (the hot path's loop)
+            h = planes[i]
+            lo, hi = h.lo, h.hi
+            if lo[0] - tol <= x <= hi[0] + tol and lo[1] - tol <= y <= hi[1] + tol and \
+                    all(a * x + b * y >= c - tol for a, b, c in h.planes):
+                return True
+        return False
 
 
 def segment_inside(h: HalfPlanes, a, b, clearance: float = CABLE_CLEARANCE) -> bool:
@@ -202,7 +219,8 @@ _INDEXES_LOCK = threading.Lock()
 
 
 def shape_index(polygons: Sequence[np.ndarray]) -> ShapeIndex:
-    """The ShapeIndex of the polygons, one per set of polygons: an index is only read once built, so
+    """The ShapeIndex of the polygons, one per set of polygons: once built, an index only reads its
+    shapes (its memory of cell ranges is a dict, each of whose reads and writes is atomic), so
     the detector and the drone bodies of a world, and every plan in it, share one (a world of
     hundreds of shapes is indexed once, not twice per plan). Built from copies of the vertices;
     bounded, oldest out."""
