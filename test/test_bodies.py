@@ -112,6 +112,30 @@ def test_segment_inside_is_more_than_touching():
     assert bodies.segment_inside(h, (0.5, 1.0), (0.5, 0.5))  # from the face inwards
 
 
+def test_the_shape_grid_answers_as_a_loop_over_every_shape(monkeypatch):
+    """The grid of a world of many shapes (and its kept lists per range of cells, also once they are
+    started again) finds exactly the shapes whose box meets a query box, and the same points inside,
+    as a test of every shape does."""
+    from uav_manip_planner.scenario import point_in_polygon
+    rng = np.random.default_rng(3)
+    polys = []
+    for _ in range(60):  # quadrilaterals of 0.05-1.5 m scattered over 12 m x 4 m
+        c, w, h = rng.uniform([-2.0, -1.0], [10.0, 3.0]), *rng.uniform(0.05, 1.5, 2)
+        polys.append(np.array([c, c + (w, 0.0), c + (w, h), c + (0.0, h)]))
+    index = bodies.ShapeIndex(polys)
+    assert len(polys) > bodies._FEW  # the grid, not the plain loop
+    monkeypatch.setattr(bodies, "RANGES_KEPT", 16)  # the kept lists are started again many times
+    boxes = [np.sort(rng.uniform([-3.0, -2.0], [11.0, 4.0], (2, 2)), axis=0) for _ in range(150)]
+    boxes += [b + (0.01, 0.0) for b in boxes]  # the same ranges of cells again
+    for (x0, y0), (x1, y1) in boxes:
+        expected = [i for i, p in enumerate(polys) if p[:, 0].min() <= x1 and p[:, 0].max() >= x0
+                    and p[:, 1].min() <= y1 and p[:, 1].max() >= y0]
+        assert index.near_indices(x0, y0, x1, y1) == expected
+    for x, y in rng.uniform([-3.0, -2.0], [11.0, 4.0], (400, 2)):
+        for tol in (0.0, 0.3):
+            assert index.contains(x, y, tol) == any(point_in_polygon((x, y), p, tol) for p in polys)
+
+
 def test_checker_finds_what_the_placement_avoids():
     """A valid two-drone plan edited: a drone moved onto the other, cables crossed, a cable through the
     table: the checker names each."""

@@ -71,7 +71,7 @@ class ShapeIndex:
 
     def _candidates(self, x0: float, y0: float, x1: float, y1: float):
         """The polygons (ascending) listed in the grid cells the box covers: a superset of those whose
-        box meets it. The lists of boxes that cover several cells are kept per range of cells (at
+        box meets it. For a box over several cells, the list is kept per range of cells (at
         most RANGES_KEPT ranges, then started again)."""
         grid, c = self._grid, self.cell
         ix, iy = math.floor(x0 / c), math.floor(y0 / c)
