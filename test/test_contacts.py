@@ -4,6 +4,7 @@ import copy
 import math
 
 import numpy as np
+import pymunk
 import pytest
 
 from uav_manip_planner.contacts import ContactDetector
@@ -80,6 +81,15 @@ def test_direct_collisions_are_those_of_a_space_query(name, variant):
     (which calls that routine for every shape its own index finds), resting and in the air."""
     sc = load_scenario(name, variant)
     det = ContactDetector(sc)
+    space = pymunk.Space()  # the same geometry in a space of its own, for its query
+    env = {}
+    for i, shape in enumerate(sc.environment):
+        poly = pymunk.Poly(space.static_body, [tuple(v) for v in shape.vertices])
+        space.add(poly)
+        env[poly] = i
+    body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    shapes = [pymunk.Poly(body, [tuple(v) for v in p], radius=det.margin) for p in sc.obj.polygons]
+    space.add(body, *shapes)
     rng = np.random.default_rng(3)
     (x0, x1), (y0, _) = sc.bounds["x"], sc.bounds["y"]
     touching = 0
@@ -88,11 +98,12 @@ def test_direct_collisions_are_those_of_a_space_query(name, variant):
         rest = det.rest_height(x, th)
         y = (rest if rest is not None else y0 + 0.5) + rng.choice([0.0, 1e-4, -1e-3, 0.02])
         det.body.position, det.body.angle = (x, y), th
-        det.space.reindex_shapes_for_body(det.body)
-        for k, shape in enumerate(det.shapes):
+        body.position, body.angle = (x, y), th
+        space.reindex_shapes_for_body(body)
+        for k, shape in enumerate(shapes):
             direct = {i: cps for i, cps in det._collisions(k)}
-            queried = {det._env[info.shape]: info.contact_point_set for info in det.space.shape_query(shape)
-                       if info.shape in det._env}
+            queried = {env[info.shape]: info.contact_point_set for info in space.shape_query(shape)
+                       if info.shape in env}
             assert set(direct) == set(queried)
             for i, cps in direct.items():
                 ref = queried[i]
@@ -101,3 +112,36 @@ def test_direct_collisions_are_those_of_a_space_query(name, variant):
                     assert ((a.pointA.x, a.pointA.y), a.distance) == (tuple(b.point_a), b.distance)
             touching += bool(direct)
     assert touching > 50  # most poses meet the environment
+
+
+def _described(cs):
+    return [(c.point.round(12).tolist(), c.normal.round(12).tolist(), c.mu, c.shape, round(c.depth, 12))
+            for c in cs.contacts], round(cs.max_depth, 12)
+
+
+def test_detectors_of_one_world_share_its_chipmunk_shapes_and_answer_as_their_own():
+    """Two detectors of one world in one thread share its chipmunk shapes (built once: a node's
+    requests and a benchmark's runs in a world of many shapes); detections interleaved between
+    them, at other poses each, are those of a detector built in another thread, which has its own."""
+    import threading
+    sc = load_scenario("terrain_crossing", "free")
+    a, b = ContactDetector(sc), ContactDetector(sc)
+    assert a.body is b.body and a._shapes_c == b._shapes_c
+    rng = np.random.default_rng(5)
+    poses = []
+    for _ in range(80):
+        x, th = rng.uniform(-1.0, 9.0), rng.uniform(-math.pi, math.pi)
+        poses.append((x, a.rest_height(x, th) or 0.5, th))
+    shared = [_described((a if i % 2 else b)._detect(*q)) for i, q in enumerate(poses)]
+    own = {}
+
+    def in_another_thread():
+        c = ContactDetector(sc)
+        own["body"] = c.body
+        own["found"] = [_described(c._detect(*q)) for q in poses]
+    t = threading.Thread(target=in_another_thread)
+    t.start()
+    t.join()
+    assert own["body"] is not a.body
+    assert shared == own["found"]
+    assert sum(bool(found) for found, _ in shared) > 40  # most of the poses rest on the terrain
