@@ -121,27 +121,37 @@ def _ccw(poly) -> np.ndarray:
     return poly if area > 0 else poly[::-1]
 
 
-def _disc_distance(p, poly) -> float:
+class _Convex:
+    """A convex polygon made counter-clockwise, with its edges, their outward unit normals and their
+    squared lengths: what the distance and depth tests of the drone bodies read, worked out once
+    per polygon (the environment's once per plan, the object's once per waypoint)."""
+
+    def __init__(self, poly):
+        self.poly = _ccw(poly)
+        self.e = _following(self.poly) - self.poly
+        self.outward = np.stack([self.e[:, 1], -self.e[:, 0]], axis=1) / \
+            np.linalg.norm(self.e, axis=1, keepdims=True)
+        self.ee = np.einsum("ij,ij->i", self.e, self.e)
+
+
+def _disc_distance(p, cv: _Convex) -> float:
     """Signed distance from point p to a convex polygon: negative inside (the deepest face), else the
     distance to its nearest edge."""
-    poly = _ccw(poly)
+    poly, e = cv.poly, cv.e
     p = np.asarray(p, float)
-    e = _following(poly) - poly
-    outward = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
-    side = np.einsum("ij,ij->i", p - poly, outward)
+    side = np.einsum("ij,ij->i", p - poly, cv.outward)
     if np.all(side <= 0):
         return float(side.max())
-    t = np.clip(np.einsum("ij,ij->i", p - poly, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+    t = np.clip(np.einsum("ij,ij->i", p - poly, e) / cv.ee, 0.0, 1.0)
     return float(np.min(np.linalg.norm(poly + t[:, None] * e - p, axis=1)))
 
 
-def _segment_depth(a, b, poly) -> float:
+def _segment_depth(a, b, cv: _Convex) -> float:
     """How deep the segment a-b runs into the convex polygon: the largest distance inside it of a point
     of the segment, 0 when it stays outside or only touches."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     pts = [a, b]
-    poly = _ccw(poly)
-    e = _following(poly) - poly
+    poly, e = cv.poly, cv.e
     for k in range(len(poly)):  # the segment's crossings of the polygon's edges, and the polygon's vertices
         d = b - a
         den = d[0] * e[k][1] - d[1] * e[k][0]
@@ -154,7 +164,7 @@ def _segment_depth(a, b, poly) -> float:
     ts = sorted(float(np.dot(p - a, b - a) / max(1e-18, np.dot(b - a, b - a))) for p in pts)
     for t0, t1 in zip(ts, ts[1:]):
         mid = a + 0.5 * (t0 + t1) * (b - a)
-        depth = max(depth, -_disc_distance(mid, poly))
+        depth = max(depth, -_disc_distance(mid, cv))
     return depth
 
 
@@ -165,11 +175,11 @@ def _cross(a0, a1, b0, b1) -> bool:
     return d1 * d2 < 0 and d3 * d4 < 0
 
 
-def _check_bodies(tag: str, w: dict, drones: list, env: list, env_names: list, polys: list,
+def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names: list, polys: List[_Convex],
                   boxes: np.ndarray) -> List[str]:
     """The drone bodies at one waypoint: discs clear of the environment (``boxes``: the shapes'
-    bounding boxes), the object and each other; taut cables neither crossing nor passing through
-    anything."""
+    bounding boxes), the object (``polys``: its polygons at the waypoint) and each other; taut cables
+    neither crossing nor passing through anything."""
     errs = []
     pos = np.asarray(w["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
@@ -291,6 +301,8 @@ def check_plan(doc: dict) -> List[str]:
     drones = doc["drones"]
     env = [np.asarray(e["vertices"], float) for e in doc["environment"]]
     boxes = np.array([[*e.min(axis=0), *e.max(axis=0)] for e in env]).reshape(-1, 4)
+    convex_env = [_Convex(e) for e in env]
+    env_names = [e["name"] for e in doc["environment"]]
     max_pen = doc["max_penetration"]
     req = doc["request"]
     if np.linalg.norm(np.asarray(wps[0]["object_pose"]) - np.asarray(req["start"])) > 1e-6:
@@ -375,7 +387,7 @@ def check_plan(doc: dict) -> List[str]:
                     errs.append(f"{tag}: {dr['name']} thrust {tn:.3f} N above {dr['max_thrust']}")
                 if tn > 0 and math.acos(max(-1, min(1, T[1] / tn))) > dr["max_tilt"] + 1e-9:
                     errs.append(f"{tag}: {dr['name']} tilt above {dr['max_tilt']} rad")
-        errs += _check_bodies(tag, w, drones, env, [e["name"] for e in doc["environment"]], polys, boxes)
+        errs += _check_bodies(tag, w, drones, convex_env, env_names, [_Convex(p) for p in polys], boxes)
         if k + 1 < len(wps):
             errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones)
             q1 = np.asarray(wps[k + 1]["object_pose"], float)
