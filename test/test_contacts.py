@@ -145,3 +145,12 @@ def test_detectors_of_one_world_share_its_chipmunk_shapes_and_answer_as_their_ow
     assert own["body"] is not a.body
     assert shared == own["found"]
     assert sum(bool(found) for found, _ in shared) > 40  # most of the poses rest on the terrain
+    # a scenario changed after its detectors were built: a new detector sees the change, the old
+    # ones keep the geometry they were built on
+    ground = next(i for i, sh in enumerate(sc.environment) if sh.name == "ground_0")
+    sc.environment[ground].vertices[:, 1] -= 0.5  # ground_0 half a metre lower
+    q = (0.0, 0.3, 0.0)  # resting on ground_0 as it was
+    moved = ContactDetector(sc)
+    assert moved.body is not a.body
+    assert ground in {c.shape for c in a._detect(*q).contacts}
+    assert ground not in {c.shape for c in moved._detect(*q).contacts}

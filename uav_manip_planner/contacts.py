@@ -75,16 +75,22 @@ class _Geometry:
     env_normals: list
 
 
+def _read_only(a) -> np.ndarray:
+    out = np.array(a, float)
+    out.setflags(write=False)
+    return out
+
+
 def _geometry(scenario: Scenario, margin: float) -> _Geometry:
     """The :class:`_Geometry` of a scenario's shapes, built once per geometry and thread and then
     shared by that thread's detectors (every plan in a world, and every request a node answers in
     it): building it was most of a detector's cost in a world of many shapes (of the 9.3 ms of a
-    mechanics among 256 shapes, 6.1 ms the chipmunk polygons and 2.6 ms the edge normals). A detector sets the body's pose before it
-    collides, and one thread runs one detection at a time, so the detectors of one thread can share
-    the body. At most _WORLDS_MAX geometries a thread, the oldest out."""
-    object_polys = [np.asarray(p, float) for p in scenario.obj.polygons]
-    env_polys = [np.asarray(shape.vertices, float) for shape in scenario.environment]
-    key = (float(margin), tuple(p.tobytes() for p in env_polys), tuple(p.tobytes() for p in object_polys))
+    mechanics among 256 shapes, 6.1 ms the chipmunk polygons and 2.6 ms the edge normals). A
+    detector sets the body's pose before it collides, and one thread runs one detection at a time,
+    so the detectors of one thread can share the body. The arrays are read-only copies (a caller may
+    change its scenario afterwards). At most _WORLDS_MAX geometries a thread, the oldest out."""
+    key = (float(margin), tuple(np.asarray(sh.vertices, float).tobytes() for sh in scenario.environment),
+           tuple(np.asarray(p, float).tobytes() for p in scenario.obj.polygons))
     worlds = getattr(_WORLDS, "cache", None)
     if worlds is None:
         worlds = _WORLDS.cache = collections.OrderedDict()
@@ -92,6 +98,8 @@ def _geometry(scenario: Scenario, margin: float) -> _Geometry:
     if geometry is not None:
         worlds.move_to_end(key)
         return geometry
+    object_polys = [_read_only(p) for p in scenario.obj.polygons]
+    env_polys = [_read_only(sh.vertices) for sh in scenario.environment]
     static = pymunk.Body(body_type=pymunk.Body.STATIC)
     env = [pymunk.Poly(static, [tuple(v) for v in p]) for p in env_polys]
     for sh in env:
@@ -99,8 +107,8 @@ def _geometry(scenario: Scenario, margin: float) -> _Geometry:
     body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
     shapes = [pymunk.Poly(body, [tuple(v) for v in p], radius=margin) for p in object_polys]
     geometry = worlds[key] = _Geometry(body, shapes, env, object_polys, env_polys,
-                                       [edge_normals(p) for p in object_polys],
-                                       [edge_normals(p) for p in env_polys])
+                                       [_read_only(edge_normals(p)) for p in object_polys],
+                                       [_read_only(edge_normals(p)) for p in env_polys])
     while len(worlds) > _WORLDS_MAX:
         worlds.popitem(last=False)
     return geometry
