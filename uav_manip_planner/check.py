@@ -71,8 +71,8 @@ def _log(p0, p1):
     if abs(dth) < 1e-9:
         return np.array([dp[0], dp[1], dth])
     a, b = math.sin(dth) / dth, (1 - math.cos(dth)) / dth
-    v = np.linalg.solve(np.array([[a, -b], [b, a]]), dp)
-    return np.array([v[0], v[1], dth])
+    det = a * a + b * b  # [[a, -b], [b, a]] v = dp, solved in closed form
+    return np.array([(a * dp[0] + b * dp[1]) / det, (a * dp[1] - b * dp[0]) / det, dth])
 
 
 def _interp(p0, p1, t):
@@ -82,12 +82,12 @@ def _interp(p0, p1, t):
     v, dth = tw[:2], tw[2]
     w = dth * t
     if abs(w) < 1e-12:
-        move = v * t
+        mx, my = v[0] * t, v[1] * t
     else:
         a, b = math.sin(w) / dth, (1 - math.cos(w)) / dth
-        move = np.array([[a, -b], [b, a]]) @ v
-    p = np.asarray(p0[:2]) + _rot(th0) @ move
-    return np.array([p[0], p[1], th0 + w])
+        mx, my = a * v[0] - b * v[1], b * v[0] + a * v[1]
+    c, s = math.cos(th0), math.sin(th0)
+    return np.array([p0[0] + c * mx - s * my, p0[1] + s * mx + c * my, th0 + w])
 
 
 def _check_quasi_dynamic(tag, qd, q, R, com, F, M, obj, scale, following) -> List[str]:
