@@ -129,42 +129,48 @@ class _Convex:
     def __init__(self, poly):
         self.poly = _ccw(poly)
         self.e = _following(self.poly) - self.poly
-        self.outward = np.stack([self.e[:, 1], -self.e[:, 0]], axis=1) / \
-            np.linalg.norm(self.e, axis=1, keepdims=True)
-        self.ee = np.einsum("ij,ij->i", self.e, self.e)
+        outward = np.stack([self.e[:, 1], -self.e[:, 0]], axis=1) / np.linalg.norm(self.e, axis=1, keepdims=True)
+        ee = np.einsum("ij,ij->i", self.e, self.e)
+        # per edge, as plain floats for the point tests: (vertex, edge, outward normal, squared length)
+        self.edges = [(float(v[0]), float(v[1]), float(d[0]), float(d[1]), float(o[0]), float(o[1]), float(q))
+                      for v, d, o, q in zip(self.poly, self.e, outward, ee)]
 
 
 def _disc_distance(p, cv: _Convex) -> float:
     """Signed distance from point p to a convex polygon: negative inside (the deepest face), else the
     distance to its nearest edge."""
-    poly, e = cv.poly, cv.e
-    p = np.asarray(p, float)
-    side = np.einsum("ij,ij->i", p - poly, cv.outward)
-    if np.all(side <= 0):
-        return float(side.max())
-    t = np.clip(np.einsum("ij,ij->i", p - poly, e) / cv.ee, 0.0, 1.0)
-    return float(np.min(np.linalg.norm(poly + t[:, None] * e - p, axis=1)))
+    px, py = float(p[0]), float(p[1])
+    sides = [(px - x) * ox + (py - y) * oy for x, y, _, _, ox, oy, _ in cv.edges]
+    if all(side <= 0 for side in sides):
+        return max(sides)
+    best = math.inf
+    for x, y, ex, ey, _, _, ee in cv.edges:
+        t = min(1.0, max(0.0, ((px - x) * ex + (py - y) * ey) / ee))
+        dx, dy = x + t * ex - px, y + t * ey - py
+        best = min(best, math.sqrt(dx * dx + dy * dy))
+    return best
 
 
 def _segment_depth(a, b, cv: _Convex) -> float:
     """How deep the segment a-b runs into the convex polygon: the largest distance inside it of a point
     of the segment, 0 when it stays outside or only touches."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    pts = [a, b]
-    poly, e = cv.poly, cv.e
-    for k in range(len(poly)):  # the segment's crossings of the polygon's edges, and the polygon's vertices
-        d = b - a
-        den = d[0] * e[k][1] - d[1] * e[k][0]
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    dx, dy = bx - ax, by - ay
+    dd = max(1e-18, dx * dx + dy * dy)
+    ts = [0.0, ((bx - ax) * dx + (by - ay) * dy) / dd]
+    for x, y, ex, ey, _, _, _ in cv.edges:  # the segment's crossings of the polygon's edges
+        den = dx * ey - dy * ex
         if abs(den) > 1e-15:
-            r = poly[k] - a
-            t, u = (r[0] * e[k][1] - r[1] * e[k][0]) / den, (r[0] * d[1] - r[1] * d[0]) / den
+            rx, ry = x - ax, y - ay
+            t, u = (rx * ey - ry * ex) / den, (rx * dy - ry * dx) / den
             if 0 <= t <= 1 and 0 <= u <= 1:
-                pts.append(a + t * d)
+                px, py = ax + t * dx, ay + t * dy
+                ts.append(((px - ax) * dx + (py - ay) * dy) / dd)
     depth = 0.0
-    ts = sorted(float(np.dot(p - a, b - a) / max(1e-18, np.dot(b - a, b - a))) for p in pts)
+    ts.sort()
     for t0, t1 in zip(ts, ts[1:]):
-        mid = a + 0.5 * (t0 + t1) * (b - a)
-        depth = max(depth, -_disc_distance(mid, cv))
+        m = 0.5 * (t0 + t1)
+        depth = max(depth, -_disc_distance((ax + m * dx, ay + m * dy), cv))
     return depth
 
 
