@@ -45,12 +45,28 @@ def _poly_world(poly, pose):
     return np.asarray(poly, float) @ _rot(pose[2]).T + np.asarray(pose[:2], float)
 
 
-def _near(points: np.ndarray, boxes: np.ndarray, pad: float = 0.0) -> np.ndarray:
-    """Indices of the boxes ((m, 4): x0, y0, x1, y1) that the bounding box of the points, grown by pad,
-    meets: only those shapes can overlap or come within pad of them."""
-    lo, hi = points.min(axis=0) - pad, points.max(axis=0) + pad
-    return np.flatnonzero((boxes[:, 0] <= hi[0]) & (boxes[:, 2] >= lo[0]) & (boxes[:, 1] <= hi[1]) &
-                          (boxes[:, 3] >= lo[1]))
+class _Boxes:
+    """The environment shapes' bounding boxes (x0, y0, x1, y1): as an array for many shapes, as
+    plain floats for few (a loop in Python then beats numpy's per-call cost)."""
+    FEW = 32
+
+    def __init__(self, env: List[np.ndarray]):
+        self.array = np.array([[*e.min(axis=0), *e.max(axis=0)] for e in env], float).reshape(-1, 4)
+        self.list = [tuple(float(v) for v in row) for row in self.array]
+
+    def near(self, points, pad: float = 0.0) -> List[int]:
+        """Indices (ascending) of the boxes that the bounding box of the points, grown by pad, meets:
+        only those shapes can overlap or come within pad of them."""
+        if len(self.list) > self.FEW:
+            pts = np.asarray(points, float)
+            lo, hi = pts.min(axis=0) - pad, pts.max(axis=0) + pad
+            b = self.array
+            return np.flatnonzero((b[:, 0] <= hi[0]) & (b[:, 2] >= lo[0]) & (b[:, 1] <= hi[1]) &
+                                  (b[:, 3] >= lo[1])).tolist()
+        pts = np.asarray(points, float).tolist()
+        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+        x0, x1, y0, y1 = min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad
+        return [i for i, (a, b, c, d) in enumerate(self.list) if a <= x1 and c >= x0 and b <= y1 and d >= y0]
 
 
 def penetration(a: np.ndarray, b: np.ndarray) -> float:
@@ -182,7 +198,7 @@ def _cross(a0, a1, b0, b1) -> bool:
 
 
 def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names: list, polys: List[_Convex],
-                  boxes: np.ndarray) -> List[str]:
+                  boxes: _Boxes) -> List[str]:
     """The drone bodies at one waypoint: discs clear of the environment (``boxes``: the shapes'
     bounding boxes), the object (``polys``: its polygons at the waypoint) and each other; taut cables
     neither crossing nor passing through anything."""
@@ -190,7 +206,7 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
     pos = np.asarray(w["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
     for j, d in enumerate(drones):
-        for i in _near(pos[j:j + 1], boxes, radius[j]):
+        for i in boxes.near(pos[j:j + 1], radius[j]):
             if _disc_distance(pos[j], env[i]) < radius[j] - GEOM_TOL:
                 errs.append(f"{tag}: {d['name']} (radius {radius[j]}) overlaps {env_names[i]}")
         if any(_disc_distance(pos[j], p) < radius[j] - GEOM_TOL for p in polys):
@@ -207,7 +223,7 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
         for i, b in taut.items():
             if i < j and _cross(a, pos[j], b, pos[i]):
                 errs.append(f"{tag}: the cables of {drones[i]['name']} and {name} cross")
-        for i in _near(np.array([a, pos[j]]), boxes):
+        for i in boxes.near((a, pos[j])):
             if _segment_depth(a, pos[j], env[i]) > GEOM_TOL:
                 errs.append(f"{tag}: {name}'s cable passes through {env_names[i]}")
         if any(_segment_depth(a, pos[j], p) > GEOM_TOL for p in polys):
@@ -306,7 +322,7 @@ def check_plan(doc: dict) -> List[str]:
     obj = doc["object"]
     drones = doc["drones"]
     env = [np.asarray(e["vertices"], float) for e in doc["environment"]]
-    boxes = np.array([[*e.min(axis=0), *e.max(axis=0)] for e in env]).reshape(-1, 4)
+    boxes = _Boxes(env)
     convex_env = [_Convex(e) for e in env]
     env_names = [e["name"] for e in doc["environment"]]
     max_pen = doc["max_penetration"]
@@ -341,7 +357,7 @@ def check_plan(doc: dict) -> List[str]:
             errs.append(f"{tag}: not in equilibrium: force residual {F.round(8).tolist()}, moment {M:.2e}")
         polys = [_poly_world(p, q) for p in obj["polygons"]]
         for poly in polys:
-            for e_i in _near(poly, boxes):
+            for e_i in boxes.near(poly):
                 d = penetration(poly, env[e_i])
                 if d > max_pen + 1e-9:
                     errs.append(f"{tag}: object overlaps {doc['environment'][e_i]['name']} by {d:.4f} m")
@@ -418,7 +434,7 @@ def check_plan(doc: dict) -> List[str]:
                 qi = _interp(q, q1, i / SUBSTEPS)
                 for poly in obj["polygons"]:
                     pw = _poly_world(poly, qi)
-                    for e_i in _near(pw, boxes):
+                    for e_i in boxes.near(pw):
                         d = penetration(pw, env[e_i])
                         if d > max_pen + 1e-9:
                             errs.append(f"{tag}->{k + 1}: object passes through {doc['environment'][e_i]['name']} "
