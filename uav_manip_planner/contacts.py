@@ -84,8 +84,8 @@ def _read_only(a) -> np.ndarray:
 def _geometry(scenario: Scenario, margin: float) -> _Geometry:
     """The :class:`_Geometry` of a scenario's shapes, built once per geometry and thread and then
     shared by that thread's detectors (every plan in a world, and every request a node answers in
-    it): building it was most of a detector's cost in a world of many shapes (of the 9.3 ms of a
-    mechanics among 256 shapes, 6.1 ms the chipmunk polygons and 2.6 ms the edge normals). A
+    it): building it was most of a detector's cost in a world of many shapes (a mechanics among 256
+    shapes took 5.9 ms to build, 0.48 ms with its geometry shared). A
     detector sets the body's pose before it collides, and one thread runs one detection at a time,
     so the detectors of one thread can share the body. The arrays are read-only copies (a caller may
     change its scenario afterwards). At most _WORLDS_MAX geometries a thread, the oldest out."""

@@ -41,7 +41,7 @@ class EnvironmentShape:
 
     def __deepcopy__(self, memo) -> "EnvironmentShape":
         """A copy with its own vertices, built directly: handing out a built scenario of 256 shapes
-        (load_scenario) took 1.5 ms by copy.deepcopy's generic way, 0.43 ms so."""
+        (load_scenario) took 1.5 ms by copy.deepcopy's generic way, 0.46 ms so."""
         out = memo[id(self)] = EnvironmentShape(self.name, self.friction, self.vertices.copy())
         return out
 
