@@ -70,13 +70,21 @@ class _Boxes:
 
 
 def penetration(a: np.ndarray, b: np.ndarray) -> float:
-    """Overlap depth of two convex polygons by separating axes (0 when apart or touching)."""
-    e = np.concatenate((_following(a) - a, _following(b) - b))
-    normals = np.stack([e[:, 1], -e[:, 0]], axis=1)
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    pa, pb = a @ normals.T, b @ normals.T  # every vertex on every edge normal of either polygon
-    overlap = np.minimum(pa.max(axis=0) - pb.min(axis=0), pb.max(axis=0) - pa.min(axis=0))
-    return 0.0 if overlap.min() <= 0 else float(overlap.min())
+    """Overlap depth of two convex polygons by separating axes (0 when apart or touching): the least
+    overlap of their projections on every edge normal of either, on plain floats."""
+    pa, pb = np.asarray(a, float).tolist(), np.asarray(b, float).tolist()
+    least = math.inf
+    for poly in (pa, pb):
+        for (x0, y0), (x1, y1) in zip(poly, poly[1:] + poly[:1]):
+            ex, ey = x1 - x0, y1 - y0
+            n = math.sqrt(ey * ey + ex * ex)
+            nx, ny = ey / n, -ex / n
+            sa = [x * nx + y * ny for x, y in pa]
+            sb = [x * nx + y * ny for x, y in pb]
+            least = min(least, max(sa) - min(sb), max(sb) - min(sa))
+            if least <= 0:
+                return 0.0
+    return least
 
 
 def _log(p0, p1):
