@@ -33,6 +33,9 @@ def test_a_load_too_heavy_to_lift_says_how_much_thrust_is_missing():
     with pytest.raises(ValueError, match=r"goal: .*object 8 kg \+ drones 1 kg need 88\.3 N; 2 drones give at most "
                                          r"40\.0 N"):
         api.plan("too_heavy_crate", "lift")
+    one = load_scenario("square_with_single_drone", "4")
+    one.obj.mass = 3.0  # 29.4 N of load and 4.9 N of drone on a 20 N drone
+    assert feasibility.air_thrust_problem(one) == "object 3 kg + drones 0.5 kg need 34.3 N; 1 drone gives at most 20.0 N"
 
 
 def test_a_goal_no_mode_holds_is_refused_and_one_within_reach_is_not():

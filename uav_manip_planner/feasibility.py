@@ -53,8 +53,8 @@ def air_thrust_problem(scenario: Scenario) -> Optional[str]:
     if have >= need:
         return None
     n = len(scenario.drones)
-    return (f"object {m_obj:g} kg + drones {m_dr:g} kg need {need:.1f} N; {n} drone{'s' if n > 1 else ''} "
-            f"give at most {have:.1f} N")
+    return (f"object {m_obj:g} kg + drones {m_dr:g} kg need {need:.1f} N; "
+            f"{n} drone{'s give' if n > 1 else ' gives'} at most {have:.1f} N")
 
 
 def drone_problem(scenario: Scenario) -> Optional[str]:
@@ -105,7 +105,8 @@ def hold_problem(mech: Mechanics, st) -> str:
             return (f"not in static equilibrium {where}: one cable holds the object in the air only turned to "
                     f"{hang:.4f} rad (its attachment straight above the centre of mass)")
     detail = mech.closest_refusal() or "the cables cannot balance the object's weight and moment there"
-    return f"not in static equilibrium {where}: no contact mode holds it within the drone limits ({detail})"
+    return (f"not in static equilibrium {where}: no contact mode holds it within the drone limits with the "
+            f"drone placements tried ({detail})")
 
 
 def hang_angle(scenario: Scenario, j: int) -> float:
