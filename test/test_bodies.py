@@ -91,6 +91,47 @@ def test_a_cable_through_the_environment_is_refused():
     assert not ds.valid and "drone_0" in ds.reason and "through the environment" in ds.reason
 
 
+def test_a_loose_cable_through_the_environment_is_refused_and_avoided():
+    """A loose cable is taken straight: a drone hovering above a shelf over its hook would need its
+    cable through the shelf. The planner does not keep a loose drone there, nor hover it there, and
+    the checker refuses a plan that does."""
+    sc = load_scenario("square_on_surface", "1")
+    shelf = type(sc.environment[0])(name="shelf", friction=0.5,
+                                    vertices=np.array([[-0.6, 1.3], [0.2, 1.3], [0.2, 1.4], [-0.6, 1.4]]))
+    sc.environment.append(shelf)
+    m = mc.Mechanics(sc)
+    st = m.state(sc.start)
+    attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
+    above = np.array([[attach[0][0], 1.6], [attach[1][0], 1.9]])  # drone_0 over the shelf, drone_1 clear
+    assert m.bodies.drone_clear(0, above[0], st.q)  # its disc is free: only its cable is not
+    reason = m.bodies.placement_problem(st.q, attach, above, [False, True])
+    assert reason == "drone_0: its cable passes through the environment"
+    modes = ("fixed",) * len(st.env) + ("loose", "strained")
+    lam = m.solve_forces(st, modes)
+    ds = m.drones(st, modes, lam, previous=above)
+    assert not np.allclose(ds.positions[0], above[0])  # not kept above the shelf
+    # straight up, the slack place, is under the shelf's cable shadow too: no free place, refused
+    assert not ds.valid and ds.reason == "drone_0: its cable passes through the environment"
+    moved = copy.deepcopy(sc)
+    moved.environment[-1].vertices[:, 0] -= 0.5  # the shelf off to the side: up is free again
+    mm = mc.Mechanics(moved)
+    ds = mm.drones(mm.state(sc.start), modes, lam, previous=above)
+    assert ds.valid, ds.reason
+    assert np.allclose(ds.positions[0], above[0])  # kept where it was: its cable is clear now
+    # the checker: a plan whose loose drone waits above the shelf
+    r = api.plan("square_on_surface", "1", seed=0, time_limit=30)
+    doc = copy.deepcopy(r.document)
+    doc["environment"].append({"name": "shelf", "friction": 0.5, "vertices": shelf.vertices.tolist()})
+    w = doc["waypoints"][0]
+    att = next(c for c in w["contacts"] if c["type"] == "attachment" and c["drone"] == 0)
+    px, py = att["point"]
+    doc["environment"][-1]["vertices"] = [[px - 0.3, py + 0.3], [px + 0.3, py + 0.3], [px + 0.3, py + 0.35],
+                                          [px - 0.3, py + 0.35]]
+    att["mode"], att["force"] = "loose", [0.0, 0.0]
+    w["drone_positions"][0] = [px, py + 0.6]
+    assert any("drone_0's cable passes through shelf" in e for e in check_plan(doc))
+
+
 def test_flight_between_waypoints_keeps_the_bodies_apart(plank):
     m = mc.Mechanics(plank)
     a = np.array([[0.0, 2.0], [1.0, 2.0], [3.0, 2.0]])

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from uav_manip_planner import api, feasibility
+from uav_manip_planner import api, feasibility, se2
 from uav_manip_planner.mechanics import Mechanics
 from uav_manip_planner.scenario import list_variants, load_scenario
 
@@ -112,6 +112,29 @@ def test_a_goal_against_a_wall_the_drones_cannot_hang_at_is_kept_for_the_poses_b
     r = api.plan(path, "slide-into-corner", seed=0, time_limit=20)
     assert r.success and check_plan(r.document) == []
     assert r.document["stats"]["end_goal_distance"] < 0.2
+
+
+def test_drones_under_a_shelf_both_lean_their_cables_out_from_under_it():
+    """A box resting under an overhang (test/data/overhang_corridor.yaml, its middle): straight up
+    neither drone has room, and leaning one cable alone leaves the other under the shelf. Both
+    leaned at once, the box is held: the forces balance it (3.20), both drones and both cables are
+    clear of the shelf, and the request is not refused (it was, with one cable leaned at most)."""
+    from pathlib import Path
+    from uav_manip_planner import api
+    path = str(Path(__file__).parent / "data" / "overhang_corridor.yaml")
+    sc = api.load_scenario(path, "park-under")
+    mech = Mechanics(sc, lean_cables=True)
+    st = mech.state(sc.goal)
+    modes, lam, ds = mech.static_hold(st)
+    assert np.linalg.norm(st.G @ lam + st.F_e) < 1e-6
+    assert ds.valid, ds.reason
+    attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
+    for j in range(2):
+        assert mech.bodies.drone_clear(j, ds.positions[j], st.q)
+        assert not mech.bodies.cable_in_environment(attach[j], ds.positions[j])
+        assert abs(ds.positions[j][0] - 3.0) > 0.6  # outside the shelf (x 2.4 to 3.6)
+    assert Mechanics(sc).static_hold(st) is None  # without leaning: nothing holds it
+    api.check_request(sc, sc.start, sc.goal, sc.goal_radius, mech, api.planner_options("default"))
 
 
 def test_a_drone_with_no_room_where_its_cable_points_leans_its_cable():

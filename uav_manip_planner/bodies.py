@@ -7,8 +7,9 @@ valid when
 
 - each drone's disc is clear of every environment shape and of the object,
 - any two drones are at least the sum of their radii apart,
-- no two taut cables cross, and no taut cable passes through the object or
-  an environment shape (touching a corner is allowed);
+- no two taut cables cross, and no cable passes through the object or an
+  environment shape (touching a corner is allowed; a loose cable is taken
+  straight, as it cannot be shown to wrap around a shape within its length);
 
 and a straight flight of all drones at the same pace from one placement to
 the next keeps every two drones that far apart (:meth:`Bodies.flight_problem`).
@@ -260,15 +261,25 @@ class Bodies:
         return not self.obj.contains(c * dx + s * dy, -s * dx + c * dy, r)
 
     def cable_in_environment(self, a, p) -> bool:
-        """A taut cable from attachment a to drone p (world) runs through an environment shape."""
+        """A cable from attachment a to drone p (world), straight, runs through an environment shape."""
         box = (min(a[0], p[0]), min(a[1], p[1]), max(a[0], p[0]), max(a[1], p[1]))
         return any(segment_inside(h, a, p) for h in self.env.near(*box))
+
+    def cable_in_object(self, q, a, p) -> bool:
+        """A cable from attachment a to drone p (world), straight, runs through the object at pose q."""
+        c, s = math.cos(q[2]), math.sin(q[2])
+        ab = ((a[0] - q[0]) * c + (a[1] - q[1]) * s, -(a[0] - q[0]) * s + (a[1] - q[1]) * c)
+        pb = ((p[0] - q[0]) * c + (p[1] - q[1]) * s, -(p[0] - q[0]) * s + (p[1] - q[1]) * c)
+        return any(segment_inside(h, ab, pb) for h in self.obj.planes)
 
     def placement_problem(self, q, attachments: np.ndarray, positions: np.ndarray,
                           taut: Sequence[bool]) -> Optional[str]:
         """Why the drones at ``positions`` (world) with cables from ``attachments`` (world) at object pose
-        q are not a valid placement (two discs overlap, taut cables cross or pass through the object or
-        an environment shape), or None. Each disc's clearance is :meth:`drone_clear`'s."""
+        q are not a valid placement (two discs overlap, taut cables cross, a cable, taut or loose,
+        passes through the object or an environment shape), or None. Each disc's clearance is
+        :meth:`drone_clear`'s. A loose cable is taken straight too: one that had to wrap around a
+        shape to reach its drone would need more than the straight length, which the plan does not
+        check it has."""
         pair = closest_pair(positions, self.radii)
         if pair is not None:
             i, j, d = pair
@@ -278,14 +289,11 @@ class Bodies:
         for i, j in _crossing_candidates(cables, attachments, positions):
             if segments_cross(attachments[i], positions[i], attachments[j], positions[j]):
                 return f"the cables of {self.names[i]} and {self.names[j]} cross"
-        c, s = math.cos(q[2]), math.sin(q[2])
-        for j in cables:
+        for j in range(len(positions)):
             a, p = attachments[j], positions[j]
             if self.cable_in_environment(a, p):
                 return f"{self.names[j]}: its cable passes through the environment"
-            ab = ((a[0] - q[0]) * c + (a[1] - q[1]) * s, -(a[0] - q[0]) * s + (a[1] - q[1]) * c)
-            pb = ((p[0] - q[0]) * c + (p[1] - q[1]) * s, -(p[0] - q[0]) * s + (p[1] - q[1]) * c)
-            if any(segment_inside(h, ab, pb) for h in self.obj.planes):
+            if self.cable_in_object(q, a, p):
                 return f"{self.names[j]}: its cable passes through the object"
         return None
 

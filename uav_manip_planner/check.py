@@ -209,7 +209,7 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
                   boxes: _Boxes) -> List[str]:
     """The drone bodies at one waypoint: discs clear of the environment (``boxes``: the shapes'
     bounding boxes), the object (``polys``: its polygons at the waypoint) and each other; taut cables
-    neither crossing nor passing through anything."""
+    not crossing, and no cable, taut or loose (taken straight), passing through anything."""
     errs = []
     pos = np.asarray(w["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
@@ -224,14 +224,14 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
             if gap < radius[i] + radius[j] - GEOM_TOL:
                 errs.append(f"{tag}: {drones[i]['name']} and {d['name']} are {gap:.3f} m apart "
                             f"(bodies need {radius[i] + radius[j]:.3f})")
-    taut = {c["drone"]: np.asarray(c["point"], float) for c in w["contacts"]
-            if c["type"] == "attachment" and c["mode"] == "strained"}
-    for j, a in taut.items():
+    cables = {c["drone"]: (np.asarray(c["point"], float), c["mode"] == "strained") for c in w["contacts"]
+              if c["type"] == "attachment"}
+    for j, (a, strained) in cables.items():
         name = drones[j]["name"]
-        for i, b in taut.items():
-            if i < j and _cross(a, pos[j], b, pos[i]):
+        for i, (b, other) in cables.items():
+            if i < j and strained and other and _cross(a, pos[j], b, pos[i]):
                 errs.append(f"{tag}: the cables of {drones[i]['name']} and {name} cross")
-        for i in boxes.near((a, pos[j])):
+        for i in boxes.near((a, pos[j])):  # a loose cable taken straight too (it cannot wrap around)
             if _segment_depth(a, pos[j], env[i]) > GEOM_TOL:
                 errs.append(f"{tag}: {name}'s cable passes through {env_names[i]}")
         if any(_segment_depth(a, pos[j], p) > GEOM_TOL for p in polys):

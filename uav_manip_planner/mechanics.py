@@ -138,6 +138,9 @@ ATT_EXHAUSTIVE = 4
 HOLD_EXHAUSTIVE = 64
 #: rad: with ``lean_cables``, how far a cable is leaned from its least-norm direction, in order.
 LEAN_ANGLES = (0.25, -0.25, 0.5, -0.5)
+#: With ``lean_cables``, where several drones have no room: at most this many combinations of their
+#: leaned cables (each a force problem).
+LEAN_COMBINATIONS = 8
 
 
 # --------------------------------------------------------------------------- state at a pose
@@ -437,36 +440,55 @@ class Mechanics:
         return lam, ds
 
     def _leaned(self, state: PoseState, modes: Modes, lam: np.ndarray, previous: Optional[np.ndarray]):
-        """Forces of the modes with a strained cable leaned by LEAN_ANGLES from where the least-norm
-        forces point it (the others as they are; :meth:`solve_forces_towards`): the cable of the first
-        drone that has no room there, its disc or its cable meeting the environment or the object
-        (against a wall, under an overhang), towards where it has. The first whose drones are valid,
-        as (lambda, DroneState), or None (remembered per pose and modes: not tried again)."""
+        """Forces of the modes with strained cables leaned by LEAN_ANGLES from where the least-norm
+        forces point them (:meth:`solve_forces_towards`), towards room: a drone that has none there
+        has its disc or its cable in the environment or the object (against a wall, under an
+        overhang). First the cable of the first such drone alone (the others as they are), at each
+        angle that gives it room; where that leaves no valid placement and more than one drone has
+        no room, every such cable at once, at most LEAN_COMBINATIONS combinations of their angles
+        that give each room (the drones under a ceiling or a shelf). The first whose drones are
+        valid, as (lambda, DroneState), or None (remembered per pose and modes: not tried again)."""
         forces = self.cable_forces(state, modes, lam)
         norm = np.hypot(forces[:, 0], forces[:, 1])
         units = forces / np.where(norm > 0.0, norm, 1.0)[:, None]
         attach = state.q[:2] + state_attachments(state) @ rotation(state.q[2]).T
         n_env = len(state.env)
-        for j in range(len(state.att)):
-            if modes[n_env + j] != "strained" or norm[j] == 0.0:
-                continue
-            def room(u) -> bool:  # drone j a cable length along u: its disc and its cable clear
-                p = attach[j] + self._cable_lengths[j] * u
-                return self.bodies.drone_clear(j, p, state.q) and not self.bodies.cable_in_environment(attach[j], p)
-            if room(units[j]):
-                continue  # this drone has room: its cable is not the one to lean
-            for angle in LEAN_ANGLES:
-                directions = units.copy()
-                directions[j] = rotation(angle) @ units[j]
-                if not room(directions[j]):
-                    continue  # no room there either: no forces to look for
-                leaned = self.solve_forces_towards(state, modes, directions)
-                if leaned is None:
-                    continue
-                ds = self.drones(state, modes, leaned, previous)
-                if ds.valid:
-                    return leaned, ds
+
+        def room(j, u) -> bool:  # drone j a cable length along u: its disc and its cable clear
+            p = attach[j] + self._cable_lengths[j] * u
+            return self.bodies.drone_clear(j, p, state.q) and not self.bodies.cable_in_environment(attach[j], p)
+
+        def placed(directions):
+            leaned = self.solve_forces_towards(state, modes, directions)
+            if leaned is None:
+                return None
+            ds = self.drones(state, modes, leaned, previous)
+            return (leaned, ds) if ds.valid else None
+
+        blocked = [j for j in range(len(state.att))
+                   if modes[n_env + j] == "strained" and norm[j] > 0.0 and not room(j, units[j])]
+        if not blocked:
             return None
+        turned = {j: [rotation(a) @ units[j] for a in LEAN_ANGLES] for j in blocked}
+        first = blocked[0]
+        for u in turned[first]:
+            if not room(first, u):
+                continue  # no room there either: no forces to look for
+            directions = units.copy()
+            directions[first] = u
+            found = placed(directions)
+            if found is not None:
+                return found
+        if len(blocked) < 2:
+            return None
+        roomy = [[u for u in turned[j] if room(j, u)] for j in blocked]
+        for combination in itertools.islice(itertools.product(*roomy), LEAN_COMBINATIONS):
+            directions = units.copy()
+            for j, u in zip(blocked, combination):
+                directions[j] = u
+            found = placed(directions)
+            if found is not None:
+                return found
         return None
 
     def solve_forces_reserved(self, state: PoseState, modes: Modes, reserve: float) -> Optional[np.ndarray]:
@@ -637,7 +659,7 @@ class Mechanics:
             p_w = attach[j]
             keep = previous is not None and \
                 math.hypot(previous[j][0] - p_w[0], previous[j][1] - p_w[1]) <= d.cable_length - 1e-9
-            if keep and self._position_free(j, previous[j], q, positions, placed):
+            if keep and self._position_free(j, previous[j], q, positions, placed, p_w):
                 positions[j] = previous[j]
             else:
                 positions[j] = self._slack_position(j, p_w, -(r @ c.normal), d.cable_length, q, positions, placed)
@@ -689,15 +711,20 @@ class Mechanics:
         half = up + outward
         for u in (up, half / max(1e-12, math.hypot(half[0], half[1])), outward):
             p = attach + SLACK_FRACTION * cable_length * u
-            if self._position_free(j, p, q, positions, placed):
+            if self._position_free(j, p, q, positions, placed, attach):
                 return p
         return attach + SLACK_FRACTION * cable_length * up
 
     def _position_free(self, j: int, p, q, positions: Optional[np.ndarray] = None,
-                       placed: Sequence[int] = ()) -> bool:
+                       placed: Sequence[int] = (), attach=None) -> bool:
         """Drone j at world point p is clear of the environment and of the object at q
-        (bodies.Bodies.drone_clear), and of the drones already ``placed`` at ``positions``."""
+        (bodies.Bodies.drone_clear), and of the drones already ``placed`` at ``positions``; with
+        ``attach`` (world), its cable from there runs clear of both too (a loose cable, taken
+        straight as bodies.Bodies.placement_problem does)."""
         if not self.bodies.drone_clear(j, p, q):
+            return False
+        if attach is not None and (self.bodies.cable_in_environment(attach, p) or
+                                   self.bodies.cable_in_object(q, attach, p)):
             return False
         radii = self.bodies.radii
         return all(math.hypot(p[0] - positions[i][0], p[1] - positions[i][1]) >= radii[i] + radii[j]
