@@ -140,7 +140,7 @@ HOLD_EXHAUSTIVE = 64
 LEAN_ANGLES = (0.25, -0.25, 0.5, -0.5)
 #: With ``lean_cables``, where several drones have no room: at most this many combinations of their
 #: leaned cables (each a force problem).
-LEAN_COMBINATIONS = 8
+LEAN_COMBINATIONS = 2
 
 
 # --------------------------------------------------------------------------- state at a pose
