@@ -62,6 +62,22 @@ def test_time_limit_and_cancel_are_honoured():
     assert r.reason == "cancelled" and not r.success
 
 
+def test_a_search_that_runs_out_of_time_says_how_close_it_came_and_where():
+    """A drag under a shelf the drones cannot reach under (test/data/overhang_corridor.yaml): the
+    reason names the limit, the least distance (3.9) of any node of the tree to the goal and that
+    node's pose."""
+    from pathlib import Path
+    path = str(Path(__file__).parent / "data" / "overhang_corridor.yaml")
+    r = api.plan(path, "drag-through", seed=0, time_limit=1.0)
+    assert not r.success and r.reason.startswith("time limit of 1 s reached; the tree came within")
+    poses = np.array([n["pose"] for n in r.tree["nodes"]])
+    assert len(poses) > 10
+    d = np.array([se2.distance(p, r.scenario.goal) for p in poses])
+    assert f"came within {d.min():.3f} of the goal" in r.reason
+    assert str([round(float(v), 3) for v in poses[d.argmin()]]) in r.reason
+    assert r.document["stats"]["min_goal_distance"] == pytest.approx(d.min())
+
+
 def test_progress_is_reported():
     seen = []
     api.plan("square_on_surface", "3", planner="report", progress=lambda n, s, d: seen.append((n, s, d)))

@@ -347,6 +347,7 @@ class RRT:
         goals: List[int] = []
         reason = "node limit reached"
         best = se2.distance(self.start, self.goal, self.opt.w_r)
+        best_idx = 0
         if self.is_goal(0):
             goals.append(0)
         last_report = 0.0
@@ -370,7 +371,9 @@ class RRT:
             q_rand = self.sample()
             self.stats.sampled_nodes += 1
             for idx in self.expand(q_rand, deadline):
-                best = min(best, se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r))
+                d = se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r)
+                if d < best:
+                    best, best_idx = d, idx
                 if self.is_goal(idx):
                     goals.append(idx)
             if progress is not None and (elapsed - last_report > 0.5 or goals):
@@ -381,6 +384,9 @@ class RRT:
             reason = "goal reached"
             if not stop["reason"]:
                 path = self.improve_path(path, deadline)
+        elif reason != "cancelled":  # what the search got to, for the user to judge the request by
+            closest = [round(float(v), 3) for v in self.nodes[best_idx].pose]
+            reason += f"; the tree came within {best:.3f} of the goal (3.9), closest at {closest}"
         st = self.stats
         st.planning_time_s = time.perf_counter() - t0
         st.tree_nodes = len(self.nodes)
