@@ -111,14 +111,16 @@ def shortest_through_discs(centres: np.ndarray, radius, guess: Optional[np.ndarr
     r_max = np.broadcast_to(np.asarray(radius, float), (len(c),))[:, None]
     x = (np.asarray(guess, float) if guess is not None else c).copy()
 
+    circle = None if on_circle is None else np.asarray(on_circle, bool)
+
     def project(p):
         r = p - c
-        n = np.sqrt((r * r).sum(axis=2))
-        scale = r_max / np.maximum(n, 1e-300)
-        if on_circle is None:
-            scale = np.minimum(1.0, scale)
+        rx, ry = r[:, :, 0], r[:, :, 1]
+        scale = r_max / np.maximum(np.sqrt(rx * rx + ry * ry), 1e-300)
+        if circle is None:
+            np.minimum(1.0, scale, out=scale)
         else:
-            scale = np.where(on_circle, scale, np.minimum(1.0, scale))
+            scale = np.where(circle, scale, np.minimum(1.0, scale))
         return c + r * scale[:, :, None]
 
     def exact(p):
@@ -126,15 +128,18 @@ def shortest_through_discs(centres: np.ndarray, radius, guess: Optional[np.ndarr
         return np.sqrt((d * d).sum(axis=2)).sum(axis=1)
 
     best = exact(x)
+    g = np.zeros_like(x)
     for eps in SHORTEST_EPS:
         step = eps / 4.0
+        ee = eps * eps
         y, x_prev, t = x.copy(), x.copy(), 1.0
         for _ in range(SHORTEST_ITERATIONS):
-            d = np.diff(y, axis=1)
-            u = d / np.sqrt((d * d).sum(axis=2) + eps * eps)[:, :, None]
-            g = np.zeros_like(y)
-            g[:, :-1] -= u
-            g[:, 1:] += u
+            d = y[:, 1:] - y[:, :-1]
+            dx, dy = d[:, :, 0], d[:, :, 1]
+            u = d / np.sqrt(dx * dx + dy * dy + ee)[:, :, None]
+            g[:, 0] = -u[:, 0]  # the gradient of the smoothed lengths: -u_k + u_(k-1) at point k
+            g[:, 1:-1] = u[:, :-1] - u[:, 1:]
+            g[:, -1] = u[:, -1]
             x = project(y - step * g)
             t_next = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * t * t))
             y = x + ((t - 1.0) / t_next) * (x - x_prev)
