@@ -125,6 +125,7 @@ class ContactDetector:
         self._index = shape_index(geometry.env_polys)
         self._env_c = [sh._shape for sh in geometry.env_shapes]  # in the scenario's order: index i is shape i
         self._shapes_c = [sh._shape for sh in self.shapes]
+        self._body_c = self.body._body
         self._memo = Memo(MEMO)
         self._check_depth = min(margin, scenario.max_penetration)
         self._object_polys, self._env_polys = geometry.object_polys, geometry.env_polys
@@ -145,17 +146,17 @@ class ContactDetector:
         environment shape it meets at the body's pose: the shapes whose box meets the polygon's
         (margin included), collided by chipmunk's cpShapesCollide, the routine of pymunk's
         Space.shape_query, called without its Python objects (the sets with contact points)."""
-        bb = self.shapes[k].cache_bb()  # moves the polygon to the body's pose
+        bb = _cp.cpShapeCacheBB(self._shapes_c[k])  # moves the polygon to the body's pose
         out = []
-        for i in self._index.near_indices(bb.left, bb.bottom, bb.right, bb.top):
+        for i in self._index.near_indices(bb.l, bb.b, bb.r, bb.t):
             cps = _cp.cpShapesCollide(self._shapes_c[k], self._env_c[i])
             if cps.count:
                 out.append((i, cps))
         return out
 
     def _detect(self, x: float, y: float, th: float) -> ContactSet:
-        self.body.position = (x, y)
-        self.body.angle = th
+        _cp.cpBodySetPosition(self._body_c, (x, y))  # what pymunk's Body.position and .angle set
+        _cp.cpBodySetAngle(self._body_c, th)
         c, s = math.cos(th), math.sin(th)
         found: List[Contact] = []
         max_depth = 0.0
