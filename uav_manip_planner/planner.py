@@ -338,7 +338,8 @@ class RRT:
 
         The time limit counts from ``started`` (a time.perf_counter() value: when the request came,
         default now), and the search stops at its search_budget, leaving the rest for writing the
-        plan: a request is answered within its time limit."""
+        plan: a request is answered within its time limit. A search stopped by a limit without a
+        goal says in its reason how close the tree came to the goal ((3.9)) and at which pose."""
         t0 = time.perf_counter()
         budget = None if time_limit is None else search_budget(float(time_limit))
         t_limit0 = t0 if started is None else started
