@@ -157,3 +157,20 @@ def test_bad_input_is_named():
         flight.FlightOptions(rate_hz=100.0)
     with pytest.raises(ValueError, match="waypoints"):
         flight.fly({"format": "uav_manip_planner/plan", "waypoints": []})
+
+
+def test_a_plan_with_a_missing_or_malformed_field_is_refused_naming_it(lift):
+    assert flight.document_problem(lift) is None
+    for change, expected in ((lambda d: d["waypoints"][3].pop("drone_positions"), "waypoints[3].drone_positions: missing"),
+                             (lambda d: d["waypoints"][2].__setitem__("object_pose", [1.0, "x", 0.0]),
+                              "waypoints[2].object_pose: [1.0, 'x', 0.0]: must be three numbers (x, y, theta)"),
+                             (lambda d: d["waypoints"][1].__setitem__("thrusts", [[0.0, 1.0]]),
+                              "waypoints[1].thrusts: [[0.0, 1.0]]: must be 2 pairs of numbers, one per drone"),
+                             (lambda d: d["drones"][1].pop("cable_length"), "drones[1].cable_length: missing"),
+                             (lambda d: d["object"].pop("inertia"), "object.inertia: missing")):
+        wrong = copy.deepcopy(lift)
+        change(wrong)
+        assert flight.document_problem(wrong) == expected
+        with pytest.raises(ValueError) as e:
+            flight.fly(wrong)
+        assert str(e.value) == expected

@@ -199,3 +199,18 @@ def test_a_variants_options_override_the_planner_and_bad_ones_name_the_field(tmp
         api.plan(path, "bad", seed=0)
     with pytest.raises(ScenarioError, match=r"variants\.wrong\.options: planner option step: 'big': must be a number"):
         api.plan(path, "wrong", seed=0)
+    for option, value, why in (("step", -1, "must be > 0"), ("step", 0, "must be > 0"),
+                               ("max_nodes", -5, "must be at least 1"), ("goal_bias", 1.5, r"must be within \[0, 1\]"),
+                               ("merge_radius", -0.1, "must be >= 0")):
+        with pytest.raises(ValueError, match=rf"planner option {option}: {value}: {why}"):
+            api.planner_options("default", **{option: value})
+
+
+def test_the_api_refuses_a_bad_seed_or_time_limit_naming_it():
+    from uav_manip_planner import api, cli
+    assert cli.MAX_SEED == api.MAX_SEED
+    for kw, field in (({"seed": -1}, "seed"), ({"seed": 2 ** 32}, "seed"), ({"seed": 1.5}, "seed"),
+                      ({"time_limit": -1}, "time_limit"), ({"time_limit": 0}, "time_limit"),
+                      ({"time_limit": "10"}, "time_limit"), ({"time_limit": float("nan")}, "time_limit")):
+        with pytest.raises(ValueError, match=rf"^{field}: .*: must be"):
+            api.plan("square_on_surface", "1", **kw)

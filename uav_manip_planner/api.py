@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import time
 from dataclasses import dataclass
@@ -51,6 +52,19 @@ def options_for(scenario: Scenario, options: PlannerOptions) -> PlannerOptions:
         return options.with_overrides(**scenario.options)
     except ValueError as e:
         raise ScenarioError(f"{scenario.source}: variants.{scenario.variant}.options: {e}") from None
+
+
+MAX_SEED = 2 ** 32 - 1
+
+
+def _check_arguments(seed, time_limit) -> None:
+    """ValueError naming the argument, its value and why, for a seed that is not a whole number in
+    0..MAX_SEED or a time limit that is not a finite number of seconds > 0 (or None)."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed <= MAX_SEED:
+        raise ValueError(f"seed: {seed!r}: must be a whole number in 0..{MAX_SEED}")
+    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)
+                                   or not math.isfinite(time_limit) or time_limit <= 0):
+        raise ValueError(f"time_limit: {time_limit!r}: must be a finite number of seconds > 0, or None")
 
 
 def _pose(value, field: str) -> np.ndarray:
@@ -113,12 +127,14 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     (``stats.drone_smoothing``), and stop changing waypoints when that share is all that is left.
 
     Raises ScenarioError / ValueError for bad input (unknown scenario or
-    planner, bad poses) and for a request refused before any search
+    planner, bad poses, a seed outside 0..MAX_SEED, a time limit that is not
+    a finite number of seconds > 0) and for a request refused before any search
     (check_request); a search that finds no plan is a result with ``success``
     False and the reason. ``time_limit`` bounds the whole call, the checks
     and the plan's documents included.
     """
     started = time.perf_counter()
+    _check_arguments(seed, time_limit)
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, str(variant))
     opts = options_for(sc, options or planner_options(planner))
     if qp_backend:

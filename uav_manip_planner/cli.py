@@ -19,7 +19,7 @@ from .scenario import ScenarioError
 # scenario file are checked: a bad input is refused in about half the time.
 
 PROG = "uav-manip-plan"
-MAX_SEED = 2 ** 32 - 1
+MAX_SEED = 2 ** 32 - 1  # api.MAX_SEED (a test keeps them equal): bad arguments are refused before the planner loads
 MAX_GOAL_RADIUS = 1000.0   # as the planner node's goal_radius parameter and request tolerance
 
 

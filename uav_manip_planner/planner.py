@@ -89,14 +89,16 @@ class PlannerOptions:
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         """A copy with the given options; ValueError naming the option, the value and why, for an
-        unknown option or a value of the wrong kind (a bool, a whole number, a number that is not
-        NaN, a string, or for goal_w_r also None)."""
+        unknown option, a value of the wrong kind (a bool, a whole number, a number that is not
+        NaN, a string, or for goal_w_r also None) or a number out of its option's range
+        (_range_problem: a step of 0 or a negative node limit would make a search that cannot
+        move, and say so only as a refusal of the start)."""
         unknown = sorted(set(kw) - set(self.__dataclass_fields__))
         if unknown:
             known = ", ".join(sorted(self.__dataclass_fields__))
             raise ValueError(f"planner option {unknown[0]}: unknown (known: {known})")
         for name, value in kw.items():
-            problem = _option_problem(self.__dataclass_fields__[name].type, value)
+            problem = _option_problem(self.__dataclass_fields__[name].type, value) or _range_problem(name, value)
             if problem:
                 raise ValueError(f"planner option {name}: {value!r}: {problem}")
         return replace(self, **kw)
@@ -117,6 +119,29 @@ def _option_problem(kind: str, value) -> Optional[str]:
     if math.isnan(value):
         return "must be a number, not NaN"
     return None
+
+
+#: Options that must be above 0, or at least 1, or within [0, 1] (or [0, 1)); every other number
+#: must be at least 0 (a length, a time, a weight, a count).
+_POSITIVE = ("step", "vb_time", "collision_substep", "velocity_threshold", "qd_time_step", "w_r", "goal_w_r",
+             "max_drone_jump")
+_AT_LEAST_ONE = ("max_nodes", "modes_per_extension", "goal_motions")
+_SHARE = ("goal_bias", "contact_samples")
+
+
+def _range_problem(name: str, value) -> Optional[str]:
+    """Why a number is out of its option's range, or None (non-numbers are _option_problem's)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return None
+    if name in _POSITIVE:
+        return None if value > 0 else "must be > 0"
+    if name in _AT_LEAST_ONE:
+        return None if value >= 1 else "must be at least 1"
+    if name in _SHARE:
+        return None if 0 <= value <= 1 else "must be within [0, 1]"
+    if name == "friction_reserve":
+        return None if 0 <= value < 1 else "must be within [0, 1)"
+    return None if value >= 0 else "must be >= 0"
 
 
 PLANNERS: Dict[str, PlannerOptions] = {
