@@ -399,6 +399,11 @@ def _parse_yaml(text: str, path: str) -> dict:
     return data
 
 
+#: How a field's expected kind reads in a message (YAML's words, not Python's).
+_KIND_NAMES = {float: "a number", int: "a whole number", bool: "true or false", str: "a string", list: "a list",
+               dict: "a mapping"}
+
+
 def _get(d: dict, key: str, kind, path: str, where: str = "", default: Any = ...):
     fieldname = f"{where}{key}"
     if key not in d:
@@ -410,7 +415,7 @@ def _get(d: dict, key: str, kind, path: str, where: str = "", default: Any = ...
     if float in kinds and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
-        names = "/".join(k.__name__ for k in kinds)
+        names = " or ".join(_KIND_NAMES.get(k, k.__name__) for k in kinds)
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: must be {names}")
     return value
 
