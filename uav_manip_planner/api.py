@@ -12,8 +12,7 @@ import numpy as np
 
 from . import drone_paths, feasibility, plan_io, se2
 from .mechanics import Mechanics, total_thrust
-from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner
-from .qp import QPSolver
+from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner, mechanics_for
 from .scenario import Scenario, ScenarioError, list_variants, load_scenario
 
 SMOOTH_BUDGET = 0.4
@@ -98,7 +97,7 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
     if not (isinstance(goal_radius, (int, float)) and math.isfinite(goal_radius) and goal_radius > 0):
         raise ValueError(f"goal_radius: {goal_radius!r}: must be a finite number > 0")
     opts = options or PLANNERS["default"]
-    mech = mechanics or Mechanics(scenario, QPSolver(opts.qp_backend), opts.lean_cables)
+    mech = mechanics or mechanics_for(scenario, opts)
     end = time.perf_counter() + (CHECK_BUDGET if time_limit is None else min(CHECK_BUDGET, CHECK_SHARE * time_limit))
 
     def out_of_time() -> bool:
@@ -142,7 +141,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     q0 = sc.start if start is None else _pose(start, "start")
     q1 = sc.goal if goal is None else _pose(goal, "goal")
     radius = sc.goal_radius if goal_radius is None else float(goal_radius)
-    mech = Mechanics(sc, QPSolver(opts.qp_backend), opts.lean_cables)
+    mech = mechanics_for(sc, opts)
     check_request(sc, q0, q1, radius, mech, opts, time_limit)
     rrt = make_planner(sc, opts, q0, q1, radius, int(seed), mech)
     result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop, started=started)

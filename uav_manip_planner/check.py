@@ -151,13 +151,13 @@ class _Convex:
     per polygon (the environment's once per plan, the object's once per waypoint)."""
 
     def __init__(self, poly):
-        self.poly = _ccw(poly)
-        self.e = _following(self.poly) - self.poly
-        outward = np.stack([self.e[:, 1], -self.e[:, 0]], axis=1) / np.linalg.norm(self.e, axis=1, keepdims=True)
-        ee = np.einsum("ij,ij->i", self.e, self.e)
+        poly = _ccw(poly)
+        e = _following(poly) - poly
+        outward = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
+        ee = np.einsum("ij,ij->i", e, e)
         # per edge, as plain floats for the point tests: (vertex, edge, outward normal, squared length)
         self.edges = [(float(v[0]), float(v[1]), float(d[0]), float(d[1]), float(o[0]), float(o[1]), float(q))
-                      for v, d, o, q in zip(self.poly, self.e, outward, ee)]
+                      for v, d, o, q in zip(poly, e, outward, ee)]
 
 
 def _disc_distance(p, cv: _Convex) -> float:
@@ -368,7 +368,7 @@ def check_plan(doc: dict) -> List[str]:
             for e_i in boxes.near(poly):
                 d = penetration(poly, env[e_i])
                 if d > max_pen + 1e-9:
-                    errs.append(f"{tag}: object overlaps {doc['environment'][e_i]['name']} by {d:.4f} m")
+                    errs.append(f"{tag}: object overlaps {env_names[e_i]} by {d:.4f} m")
         for c in w["contacts"]:
             f = np.asarray(c["force"], float)
             mode = c["mode"]
@@ -445,7 +445,7 @@ def check_plan(doc: dict) -> List[str]:
                     for e_i in boxes.near(pw):
                         d = penetration(pw, env[e_i])
                         if d > max_pen + 1e-9:
-                            errs.append(f"{tag}->{k + 1}: object passes through {doc['environment'][e_i]['name']} "
+                            errs.append(f"{tag}->{k + 1}: object passes through {env_names[e_i]} "
                                         f"({d:.4f} m)")
     errs += check_timing(doc)
     return errs

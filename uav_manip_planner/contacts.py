@@ -73,6 +73,7 @@ class _Geometry:
     env_polys: list
     object_normals: list
     env_normals: list
+    index: object  # bodies.ShapeIndex of the environment's polygons
 
 
 def _read_only(a) -> np.ndarray:
@@ -108,7 +109,8 @@ def _geometry(scenario: Scenario, margin: float) -> _Geometry:
     shapes = [pymunk.Poly(body, [tuple(v) for v in p], radius=margin) for p in object_polys]
     geometry = worlds[key] = _Geometry(body, shapes, env, object_polys, env_polys,
                                        [_read_only(edge_normals(p)) for p in object_polys],
-                                       [_read_only(edge_normals(p)) for p in env_polys])
+                                       [_read_only(edge_normals(p)) for p in env_polys],
+                                       shape_index(env_polys))
     while len(worlds) > _WORLDS_MAX:
         worlds.popitem(last=False)
     return geometry
@@ -122,7 +124,7 @@ class ContactDetector:
         self.margin = margin
         geometry = _geometry(scenario, margin)
         self.body, self.shapes = geometry.body, geometry.shapes
-        self._index = shape_index(geometry.env_polys)
+        self._index = geometry.index
         self._env_c = [sh._shape for sh in geometry.env_shapes]  # in the scenario's order: index i is shape i
         self._shapes_c = [sh._shape for sh in self.shapes]
         self._body_c = self.body._body

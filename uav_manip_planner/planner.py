@@ -222,7 +222,7 @@ class RRT:
                  seed: int = 0, mechanics: Optional[Mechanics] = None):
         self.sc = scenario
         self.opt = options
-        self.mech = mechanics or Mechanics(scenario, QPSolver(options.qp_backend), options.lean_cables)
+        self.mech = mechanics or mechanics_for(scenario, options)
         self.start = np.array(start, float)
         self.goal = np.array(goal, float)
         self.goal_radius = float(goal_radius)
@@ -459,6 +459,11 @@ def dijkstra_path(nodes: List[Node], source: int, targets) -> List[int]:
     while path[-1] != source:
         path.append(prev[path[-1]])
     return path[::-1]
+
+
+def mechanics_for(scenario: Scenario, options: PlannerOptions) -> Mechanics:
+    """The mechanics an option set plans with: its QP backend, and its cable leaning."""
+    return Mechanics(scenario, QPSolver(options.qp_backend), options.lean_cables)
 
 
 def make_planner(scenario: Scenario, options: PlannerOptions, start, goal, goal_radius: float, seed: int,
