@@ -26,7 +26,11 @@ def test_impossible_requests_are_refused_at_once(name, variant):
         api.plan(name, variant, time_limit=60)
     assert time.process_time() - t0 < 5.0  # the benchmark reports the times; 1 s on a quiet machine
     msg = str(e.value)
-    assert msg.startswith(("start:", "goal:", "drones:")), msg
+    where = f"{load_scenario(name, variant).source}: variants.{variant}."  # the poses came from the file
+    assert msg.startswith((where + "start:", where + "goal:", "drones:")), msg
+    if msg.startswith(where + "goal:"):  # the same goal given with the request is called so
+        with pytest.raises(ValueError, match=r"^goal: "):
+            api.plan(name, variant, time_limit=60, goal=load_scenario(name, variant).goal)
 
 
 def test_a_load_too_heavy_to_lift_says_how_much_thrust_is_missing():

@@ -62,6 +62,9 @@ BAD = [
     ("non-convex", "[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]",
      "[[-0.5, -0.5], [0.5, -0.5], [0.0, 0.0], [0.5, 0.5], [-0.5, 0.5]]", "polygons[0]", "not convex"),
     ("attachment outside", "attachment: [0.0, 0.5]", "attachment: [0.0, 0.9]", "attachment", "outside the object"),
+    ("normal outward", "attachment: [0.0, 0.5]}", "attachment: [0.0, 0.5], normal: [0.0, 1.0]}", "normal",
+     "does not point into the object at its attachment [0.0, 0.5] (it must: the cable pulls away from it); "
+     "did you mean [0.0, -1.0]?"),
     ("unknown mode", '"1": {start', '"1": {env_modes: [hover], start', "env_modes", "'hover'"),
 ]
 

@@ -6,7 +6,7 @@ import numbers
 import os
 import time
 from dataclasses import dataclass
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -86,12 +86,14 @@ CHECK_SHARE = 0.25
 
 
 def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics: Optional[Mechanics] = None,
-                  options: Optional[PlannerOptions] = None, time_limit: Optional[float] = None) -> None:
+                  options: Optional[PlannerOptions] = None, time_limit: Optional[float] = None,
+                  names: Optional[Dict[str, str]] = None) -> None:
     """Raise ValueError naming the field, the value and the reason when a request cannot be planned,
     before any search (feasibility.py): start and goal finite, in the bounds, no overlap, each held
     motionless by some contact mode within the drone limits (the goal: some pose within the goal
     radius), the drones able to hover, and some motion of the planner (``options``, default: the
-    default planner) leaving the start. Goal radius: finite and > 0.
+    default planner) leaving the start. Goal radius: finite and > 0. ``names``: what the messages
+    call the start and the goal (default "start" and "goal").
     """
     start, goal = _pose(start, "start"), _pose(goal, "goal")
     if not (isinstance(goal_radius, (int, float)) and math.isfinite(goal_radius) and goal_radius > 0):
@@ -102,14 +104,21 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
 
     def out_of_time() -> bool:
         return time.perf_counter() > end
-    feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r, out_of_time)
+    feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r, out_of_time, names)
     # one step of each motion tells whether it leaves the start; the search goes further itself
     one_step = {"max_extension": opts.step, "goal_extension": opts.step} if opts.algorithm == "manifold" else {}
     probe = make_planner(scenario, opts.with_overrides(**one_step), start, goal, goal_radius, 0, mech)
     probe.deadline = out_of_time
     problem = feasibility.motion_problem(probe, start, goal)
     if problem:
-        raise feasibility.Infeasible(f"start: {start.round(4).tolist()}: {problem}")
+        raise feasibility.Infeasible(f"{(names or {}).get('start', 'start')}: {start.round(4).tolist()}: {problem}")
+
+
+def scenario_names(sc: Scenario, start_from_file: bool, goal_from_file: bool) -> Dict[str, str]:
+    """What a refusal calls a start or goal taken from the scenario file: the file and the field,
+    e.g. "scenarios/x.yaml: variants.1.start" (a pose given with the request stays "start")."""
+    where = f"{sc.source}: variants.{sc.variant}." if sc.source else f"variants.{sc.variant}."
+    return {k: where + k for k, from_file in (("start", start_from_file), ("goal", goal_from_file)) if from_file}
 
 
 def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 0,
@@ -142,7 +151,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     q1 = sc.goal if goal is None else _pose(goal, "goal")
     radius = sc.goal_radius if goal_radius is None else float(goal_radius)
     mech = mechanics_for(sc, opts)
-    check_request(sc, q0, q1, radius, mech, opts, time_limit)
+    check_request(sc, q0, q1, radius, mech, opts, time_limit, scenario_names(sc, start is None, goal is None))
     rrt = make_planner(sc, opts, q0, q1, radius, int(seed), mech)
     result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop, started=started)
     waypoints = plan_io.build_waypoints(mech, result)

@@ -19,7 +19,7 @@ total thrust with the weight they carry ("object 10 kg + drones 1 kg need
 from __future__ import annotations
 
 import math
-from typing import Callable, List, Optional
+from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
@@ -157,18 +157,21 @@ def goal_problem(mech: Mechanics, goal, radius: float, w_r: float,
 
 
 def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: float = 1.0,
-          out_of_time: Callable[[], bool] = lambda: False) -> None:
+          out_of_time: Callable[[], bool] = lambda: False, names: Optional[Dict[str, str]] = None) -> None:
     """Raise :class:`Infeasible` when the request has no plan for a reason found without searching
-    (the goal's neighbourhood only as far as ``out_of_time`` lets it be tried)."""
+    (the goal's neighbourhood only as far as ``out_of_time`` lets it be tried). ``names``: what to
+    call the start and the goal in the message (default "start", "goal"; api.plan names the
+    scenario file's fields for poses taken from it)."""
+    names = {"start": "start", "goal": "goal", **(names or {})}
     problem = drone_problem(scenario)
     if problem:
         raise Infeasible(f"drones: {problem}")
     problem = pose_problem(mech, start)
     if problem:
-        raise Infeasible(f"start: {_fmt(start)}: {problem}")
+        raise Infeasible(f"{names['start']}: {_fmt(start)}: {problem}")
     problem = goal_problem(mech, goal, radius, w_r, out_of_time)
     if problem:
-        raise Infeasible(f"goal: {_fmt(goal)}: {problem}")
+        raise Infeasible(f"{names['goal']}: {_fmt(goal)}: {problem}")
 
 
 def motion_problem(planner, start, goal) -> Optional[str]:

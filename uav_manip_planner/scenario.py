@@ -102,6 +102,17 @@ LIBRARY = "library.yaml"
 LIBRARY_SECTIONS = ("environments", "objects", "drone_models")
 
 
+#: How far along an attachment's normal the object must go on (m): the normal points into it.
+NORMAL_PROBE = 1e-4
+
+
+def _points_into(attachment: np.ndarray, normal: np.ndarray, polygons: List[np.ndarray]) -> bool:
+    """Whether a unit normal at an attachment on the object's boundary points into the object: a
+    step of NORMAL_PROBE along it ends in one of the polygons, its boundary included (a hook on a
+    corner may take either face's normal, which runs along the other face)."""
+    return any(point_in_polygon(attachment + NORMAL_PROBE * normal, p, tol=1e-9) for p in polygons)
+
+
 def scenario_dirs() -> List[str]:
     """Folders searched for scenario names: $UAV_MANIP_SCENARIOS, the source tree, the installed share."""
     dirs = []
@@ -623,6 +634,12 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         normal = _vector(merged.get("normal", [0.0, -1.0]), 2, dpath, dwhere + "normal")
         if np.linalg.norm(normal) < 1e-9:
             raise ScenarioError(f"{path}: {w}normal: {normal.tolist()!r}: must be non-zero")
+        if not _points_into(att, normal / np.linalg.norm(normal), polygons):
+            raise ScenarioError(
+                f"{path}: {w}normal: {normal.tolist()!r}: does not point into the object at its attachment "
+                f"{att.tolist()!r} (it must: the cable pulls away from it)"
+                + (f"; did you mean {(0.0 - normal).tolist()!r}?" if _points_into(att, -normal / np.linalg.norm(normal), polygons)
+                   else ""))
         drones.append(Drone(
             name=_get(merged, "name", str, dpath, dwhere),
             mass=_number(merged, "mass", dpath, dwhere, lo=0.0),
