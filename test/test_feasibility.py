@@ -141,6 +141,30 @@ def test_drones_under_a_shelf_both_lean_their_cables_out_from_under_it():
     api.check_request(sc, sc.start, sc.goal, sc.goal_radius, mech, api.planner_options("default"))
 
 
+def test_a_box_near_the_shelfs_end_is_held_by_cables_leaned_beyond_half_a_radian(monkeypatch):
+    """The box resting under the overhang near its right end (x = 3.3; the shelf spans 2.4 to 3.6):
+    the right drone's cable must pass under the shelf's corner, further off its least-norm direction
+    than 0.5 rad. With the leaning's wider angles it is held, forces balanced (3.20), both drones and
+    cables clear of the shelf; with angles up to 0.5 rad nothing holds it."""
+    from pathlib import Path
+    from uav_manip_planner import api, mechanics
+    sc = api.load_scenario(str(Path(__file__).parent / "data" / "overhang_corridor.yaml"), "drag-through")
+    q = np.array([3.3, 0.2, 0.0])
+    mech = Mechanics(sc, lean_cables=True)
+    st = mech.state(q)
+    modes, lam, ds = mech.static_hold(st)
+    assert max(abs(a) for a in mechanics.LEAN_ANGLES) > 0.5
+    assert np.linalg.norm(st.G @ lam + st.F_e) < 1e-6
+    assert ds.valid, ds.reason
+    attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
+    for j in range(2):
+        assert mech.bodies.drone_clear(j, ds.positions[j], st.q)
+        assert not mech.bodies.cable_in_environment(attach[j], ds.positions[j])
+    monkeypatch.setattr(mechanics, "LEAN_ANGLES", tuple(a for a in mechanics.LEAN_ANGLES if abs(a) <= 0.5))
+    narrow = Mechanics(sc, lean_cables=True)
+    assert narrow.static_hold(narrow.state(q)) is None
+
+
 def test_a_drone_with_no_room_where_its_cable_points_leans_its_cable():
     """The same T in the corner (test/data/tee_corner_bar.yaml), held by the default planner's
     mechanics (lean_cables): the right drone, which the least-norm forces put inside the wall,

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from uav_manip_planner import check, flight, plan_io, timing
+from uav_manip_planner import check, flight, plan_io, se2, timing
 from uav_manip_planner.scenario import load_scenario
 
 from conftest import planned
@@ -174,3 +174,31 @@ def test_a_plan_with_a_missing_or_malformed_field_is_refused_naming_it(lift):
         with pytest.raises(ValueError) as e:
             flight.fly(wrong)
         assert str(e.value) == expected
+
+
+def test_a_box_sliding_past_the_tables_corner_is_no_unplanned_contact():
+    """Taken off a table's edge (test/data/table_edge.yaml), the box's bottom face slides past the
+    table's corner: a contact that stays in the world, its point on the box moving. The flight check
+    counts it as the plan's contact, not as an unplanned one, while the plan lists it."""
+    from pathlib import Path
+    from uav_manip_planner import api
+    doc = api.plan(str(Path(__file__).parent / "data" / "table_edge.yaml"), "off-the-edge", seed=0,
+                   time_limit=60).document
+    corner = np.array([1.0, 0.6])
+    wps = doc["waypoints"]
+
+    def at_corner(w):  # the body point of the waypoint's contact at the table's corner, or None
+        for c in w["contacts"]:
+            if c["type"] == "environment" and np.linalg.norm(np.subtract(c["point"], corner)) < 1e-3:
+                q = w["object_pose"]
+                return np.round(se2.rotation(q[2]).T @ (corner - np.asarray(q[:2])), 3)
+        return None
+    windows = [(a["time"], b["time"]) for a, b in zip(wps, wps[1:])
+               if at_corner(a) is not None and at_corner(b) is not None
+               and np.linalg.norm(at_corner(a) - at_corner(b)) > flight.CONTACT_TOL]
+    assert windows  # the box slides past the corner, more than the contact tolerance on the box
+    report = flight.fly(doc)
+    unplanned = [e for e in report.events if e.kind == "unplanned contact"
+                 and np.linalg.norm(np.subtract(e.point, corner)) < flight.CONTACT_TOL
+                 and any(t0 <= e.time <= t1 for t0, t1 in windows)]
+    assert unplanned == []

@@ -36,7 +36,8 @@ error, peak thrust and tilt used, cable tensions, slack events (a cable the
 plan strains going slack by more than ``SLACK_TOL``) and contacts the plan did
 not have: a ``slip`` (a fixed contact sliding faster than ``SLIP_SPEED``), a
 ``lift-off`` (a contact the plan keeps that is not there), an ``unplanned
-contact`` (a touch where the plan has none). Each event is counted once per
+contact`` (a touch where the plan has none, on the object or in the world:
+_close). Each event is counted once per
 episode of at least ``EVENT_MIN_S``.
 
 The flight passes when the object ends within the goal radius of the goal,
@@ -276,18 +277,21 @@ def _cell(p) -> tuple:
 
 
 def _planned_contacts(w: dict):
-    """Body-frame points of the waypoint's environment contacts that are kept (not separate), with
-    their modes, and of every environment contact it lists."""
+    """The waypoint's environment contacts that are kept (not separate), as (body-frame point,
+    world point, mode), and every environment contact it lists, as (body-frame point, world point).
+    A contact stays at its body point where a corner of the object touches a face, and at its world
+    point where a corner of the environment touches a face of the object (the object slides past it)."""
     q = w["object_pose"]
     r = se2.rotation(q[2])
     kept, listed = [], []
     for c in w["contacts"]:
         if c["type"] != "environment":
             continue
-        body = r.T @ (np.asarray(c["point"], float) - np.asarray(q[:2], float))
-        listed.append(body)
+        world = np.asarray(c["point"], float)
+        body = r.T @ (world - np.asarray(q[:2], float))
+        listed.append((body, world))
         if c["mode"] != "separate":
-            kept.append((body, c["mode"]))
+            kept.append((body, world, c["mode"]))
     return kept, listed
 
 
@@ -347,10 +351,18 @@ def _controller_inputs(doc: dict, ref: Dict[str, np.ndarray], dt: float) -> Dict
             "strained": strained.tolist()}
 
 
+def _close(body_point, world_point, pairs) -> bool:
+    """Some (body point, world point) of ``pairs`` is within CONTACT_TOL of the first on the object
+    or of the second in the world."""
+    return any(np.linalg.norm(b - body_point) <= CONTACT_TOL or np.linalg.norm(w - world_point) <= CONTACT_TOL
+               for b, w in pairs)
+
+
 def _contact_events(body, env_names: Dict[Any, str], kept, listed, active: Dict[tuple, tuple]) -> list:
     """The object's contacts with the environment now, as (shape name, world point); adds to
-    ``active`` the unplanned contacts (not near any of ``listed``, object-frame points), lift-offs
-    (a ``kept`` contact, (point, mode), not touching) and slips (a kept fixed contact moving)."""
+    ``active`` the unplanned contacts (not near any of ``listed`` on the object or in the world),
+    lift-offs (a ``kept`` contact, (body point, world point, mode), not touching near either) and
+    slips (a kept fixed contact moving)."""
     contacts = []
 
     def collect(arb):
@@ -361,14 +373,13 @@ def _contact_events(body, env_names: Dict[Any, str], kept, listed, active: Dict[
             p = cp.point_a if arb.shapes[0] is shape else cp.point_b
             contacts.append((env_names[shape], np.array(tuple(p))))
     body.each_arbiter(collect)
-    local = [(name, np.array(body.world_to_local(tuple(p)))) for name, p in contacts]
-    for name, lp in local:
-        if not any(np.linalg.norm(lp - c) <= CONTACT_TOL for c in listed):
-            active[("unplanned contact", name, _cell(lp))] = (name, body.local_to_world(tuple(lp)))
-    for cpt, mode in kept:
-        there = any(np.linalg.norm(p - cpt) <= CONTACT_TOL for _, p in local)
+    here = [(np.array(body.world_to_local(tuple(p))), p) for _, p in contacts]
+    for (name, wp), (lp, _) in zip(contacts, here):
+        if not _close(lp, wp, listed):
+            active[("unplanned contact", name, _cell(lp))] = (name, tuple(wp))
+    for cpt, wpt_plan, mode in kept:
         wpt = body.local_to_world(tuple(cpt))
-        if not there:
+        if not _close(cpt, wpt_plan, here):
             active[("lift-off", _cell(cpt))] = ("environment", wpt)
         elif mode == "fixed":
             v = body.velocity_at_world_point(wpt)

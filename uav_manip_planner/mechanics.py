@@ -136,8 +136,10 @@ def enumerate_modes(n_env: int, n_att: int, env_modes: Sequence[str] = ENV_MODES
 ATT_EXHAUSTIVE = 4
 #: A motionless hold tries every fixed/separate and strained/loose combination up to this many.
 HOLD_EXHAUSTIVE = 64
-#: rad: with ``lean_cables``, how far a cable is leaned from its least-norm direction, in order.
-LEAN_ANGLES = (0.25, -0.25, 0.5, -0.5)
+#: rad: with ``lean_cables``, how far a cable is leaned from its least-norm direction, in order...
+LEAN_ANGLES = (0.25, -0.25, 0.5, -0.5, 0.75, -0.75, 1.0, -1.0, 1.25, -1.25)
+#: ... of which at most this many that give the drone room are solved for (the nearest first).
+LEAN_TRIES = 4
 #: With ``lean_cables``, where several drones have no room: at most this many combinations of their
 #: leaned cables (each a force problem).
 LEAN_COMBINATIONS = 2
@@ -443,8 +445,8 @@ class Mechanics:
         """Forces of the modes with strained cables leaned by LEAN_ANGLES from where the least-norm
         forces point them (:meth:`solve_forces_towards`), towards room: a drone that has none there
         has its disc or its cable in the environment or the object (against a wall, under an
-        overhang). First the cable of the first such drone alone (the others as they are), at each
-        angle that gives it room; where that leaves no valid placement and more than one drone has
+        overhang). First the cable of the first such drone alone (the others as they are), at the
+        first LEAN_TRIES angles that give it room; where that leaves no valid placement and more than one drone has
         no room, every such cable at once, at most LEAN_COMBINATIONS combinations of their angles
         that give each room (the drones under a ceiling or a shelf). The first whose drones are
         valid, as (lambda, DroneState), or None (remembered per pose and modes: not tried again)."""
@@ -471,9 +473,8 @@ class Mechanics:
             return None
         turned = {j: [rotation(a) @ units[j] for a in LEAN_ANGLES] for j in blocked}
         first = blocked[0]
-        for u in turned[first]:
-            if not room(first, u):
-                continue  # no room there either: no forces to look for
+        roomy_first = [u for u in turned[first] if room(first, u)]  # elsewhere no forces to look for
+        for u in roomy_first[:LEAN_TRIES]:
             directions = units.copy()
             directions[first] = u
             found = placed(directions)
@@ -481,7 +482,7 @@ class Mechanics:
                 return found
         if len(blocked) < 2:
             return None
-        roomy = [[u for u in turned[j] if room(j, u)] for j in blocked]
+        roomy = [roomy_first] + [[u for u in turned[j] if room(j, u)] for j in blocked[1:]]
         for combination in itertools.islice(itertools.product(*roomy), LEAN_COMBINATIONS):
             directions = units.copy()
             for j, u in zip(blocked, combination):
