@@ -476,13 +476,18 @@ def _polygon(value, path: str, fieldname: str) -> np.ndarray:
     area2 = float(np.sum(pts[:, 0] * following(pts[:, 1]) - following(pts[:, 0]) * pts[:, 1]))
     if abs(area2) < 1e-12:
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon has zero area")
+    index = np.arange(len(pts))  # the vertices' places in the file
     if area2 < 0:
-        pts = pts[::-1].copy()
+        pts, index = pts[::-1].copy(), index[::-1]
         e = following(pts) - pts
     nxt = following(e)
     cross = e[:, 0] * nxt[:, 1] - e[:, 1] * nxt[:, 0]
-    if np.any(cross < -1e-12 * scale * scale):
-        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon is not convex")
+    reflex = np.flatnonzero(cross < -1e-12 * scale * scale)
+    if len(reflex):
+        i = int(index[(reflex[0] + 1) % len(pts)])
+        raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon is not convex (it turns back at "
+                            f"vertex {i}, {pts[(reflex[0] + 1) % len(pts)].tolist()}; a non-convex object is "
+                            f"several convex polygons)")
     turning = float(np.sum(np.arctan2(cross, np.sum(e * nxt, axis=1))))
     if turning > 2 * math.pi + 1e-6:
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon crosses itself (its edges wind "
@@ -506,6 +511,19 @@ def polygon_second_moment(poly: np.ndarray) -> float:
     xn, yn = following(x), following(y)
     cross = x * yn - xn * y
     return float((cross * (x * x + x * xn + xn * xn + y * y + y * yn + yn * yn)).sum()) / 12.0
+
+
+def _closest_on_boundary(p, poly: np.ndarray) -> np.ndarray:
+    """The point of the polygon's boundary closest to p."""
+    p = np.asarray(p, float)
+    best, best_d = poly[0], math.inf
+    for a, b in zip(poly, following(poly)):
+        ab = b - a
+        c = a + min(1.0, max(0.0, float(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-300)))) * ab
+        d = float(np.linalg.norm(c - p))
+        if d < best_d:
+            best, best_d = c, d
+    return best
 
 
 def point_in_polygon(p, poly: np.ndarray, tol: float = 0.0) -> bool:
@@ -627,7 +645,10 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         _known_fields(dd, "drone", path, w)
         att = _vector(_get(merged, "attachment", list, dpath, dwhere), 2, dpath, dwhere + "attachment")
         if not any(point_in_polygon(att, p, tol=1e-6) for p in polygons):
-            raise ScenarioError(f"{path}: {w}attachment: {att.tolist()!r}: outside the object")
+            near = min((_closest_on_boundary(att, p) for p in polygons), key=lambda c: float(np.linalg.norm(c - att)))
+            raise ScenarioError(f"{path}: {w}attachment: {att.tolist()!r}: outside the object, "
+                                f"{float(np.linalg.norm(near - att)):.4g} m from its nearest point "
+                                f"{np.round(near, 4).tolist()} (an attachment is on the object's boundary)")
         if any(point_in_polygon(att, p, tol=-1e-6) for p in polygons):
             raise ScenarioError(f"{path}: {w}attachment: {att.tolist()!r}: inside the object, not on its "
                                 f"boundary (its cable would pass through the object)")
