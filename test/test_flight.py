@@ -93,7 +93,7 @@ def _sideways_hold():
            "environment": [{"name": s.name, "friction": s.friction, "vertices": s.vertices.tolist()}
                            for s in sc.environment],
            "waypoints": [copy.deepcopy(wp), copy.deepcopy(wp)]}
-    timing.assign_times(doc["waypoints"], doc["drones"], doc["object"]["com"])
+    timing.assign_times(doc)
     assert check.check_plan(doc) == []
     return doc
 
@@ -111,14 +111,23 @@ def test_a_fixed_contact_moved_onto_ice_fails_the_flight_check():
     assert "corrects the planned thrust" in r.reason  # the drones hold what friction does not
 
 
-def test_reference_passes_every_waypoint_at_rest(lift):
+def test_reference_passes_every_waypoint_at_rest_where_it_stops(lift):
     wps = lift["waypoints"]
     t = np.array([w["time"] for w in wps])
     ref = flight.reference(lift, t)
+    assert any(not w["stop"] for w in wps)  # its carry is flown through some
     for k, w in enumerate(wps):
         assert np.allclose(ref["drone_positions"][k], w["drone_positions"], atol=1e-9)
         assert ref["object_pose"][k] == pytest.approx(w["object_pose"], abs=1e-9)
-        assert np.abs(ref["drone_velocities"][k]).max() < 1e-9
+        if w["stop"]:
+            assert np.abs(ref["drone_velocities"][k]).max() < 1e-9
+        else:  # flown through: each drone's velocity changes there by at most the tolerance of a run
+            before = flight.reference(lift, np.array([t[k] - 1e-6]))["drone_velocities"][0]
+            after = ref["drone_velocities"][k]
+            jump = np.linalg.norm(after - before, axis=1)
+            larger = np.maximum(np.linalg.norm(after, axis=1), np.linalg.norm(before, axis=1))
+            assert np.all(jump <= timing.THROUGH_TOLERANCE * larger + 1e-6)
+            assert larger.max() > 0.01
     # between two waypoints the drones move within their speed limit
     dense = flight.reference(lift, np.linspace(0.0, t[-1], 4001))
     speed = np.linalg.norm(dense["drone_velocities"], axis=2).max(axis=0)
@@ -202,3 +211,26 @@ def test_a_box_sliding_past_the_tables_corner_is_no_unplanned_contact():
                  and np.linalg.norm(np.subtract(e.point, corner)) < flight.CONTACT_TOL
                  and any(t0 <= e.time <= t1 for t0, t1 in windows)]
     assert unplanned == []
+
+
+def test_a_carry_timed_for_its_swing_flies_within_the_limits_where_stops_swing_it_beyond():
+    """square_with_single_drone 4 carries the square through the air on one cable. Timed by runs
+    whose accelerations last one swing period (timing.py, swing.py), it flies within the pose
+    error limit; the same plan timed from rest to rest at every waypoint (as plans without stops)
+    swings beyond it."""
+    doc = planned("square_with_single_drone", "4", "default", 0).document
+    assert any(not w["stop"] for w in doc["waypoints"])
+    shaped = flight.fly(doc)
+    assert shaped.success, shaped.reason
+    stops = copy.deepcopy(doc)
+    limits = timing.ObjectLimits(**doc["request"]["timing"])
+    t = 0.0
+    for k, w in enumerate(stops["waypoints"]):
+        del w["stop"]
+        if k:
+            t += timing.segment_profile(timing.segment_bounds(stops["waypoints"][k - 1], w, doc["drones"],
+                                                              doc["object"]["com"], limits))[0]
+        w["time"] = t
+    assert check.check_timing(stops) == []
+    swinging = flight.fly(stops)
+    assert swinging.max_pose_error > flight.FlightOptions().max_pose_error > shaped.max_pose_error

@@ -68,23 +68,61 @@ def timed():
     return planned("square_on_surface", "2", "default", 0).document
 
 
-def test_plans_are_timed_by_their_slowest_mover(timed):
-    wps = timed["waypoints"]
-    limits = timing.ObjectLimits(**timed["request"]["timing"])
-    assert wps[0]["time"] == 0.0
-    assert timed["stats"]["duration_s"] == wps[-1]["time"]
-    for a, b in zip(wps, wps[1:]):
-        dt = b["time"] - a["time"]
-        bounds = timing.segment_bounds(a, b, timed["drones"], timed["object"]["com"], limits)
-        # no mover above its speed on average, and the fastest profile: one bound is tight
+@pytest.mark.parametrize("scenario,variant", [("square_on_surface", "1"), ("square_on_surface", "2"),
+                                              ("square_with_single_drone", "4")])
+def test_plans_are_timed_by_runs_within_every_limit(scenario, variant):
+    """Each run (between two waypoints with ``stop``) takes the time of its fastest trapezoid over
+    every mover's bounds, shaped to the load's swing in the air; no mover is faster on average than
+    its speed on any segment; the slides and carries of even steps are runs of several segments."""
+    doc = planned(scenario, variant, "default", 0).document
+    wps = doc["waypoints"]
+    limits = timing.ObjectLimits(**doc["request"]["timing"])
+    assert wps[0]["time"] == 0.0 and wps[0]["stop"] and wps[-1]["stop"]
+    assert doc["stats"]["duration_s"] == wps[-1]["time"]
+    periods = timing.swing_periods(doc)
+    spans = timing.runs(doc, planned=True)
+    assert spans == timing.runs(doc)  # the document's stops are the geometry's
+    assert max(b - a for a, b in spans) >= 3
+    for a, b in spans:
+        T, V, A = timing.run_profile(doc, a, b, limits, periods[a])
+        assert wps[b]["time"] - wps[a]["time"] == pytest.approx(T, abs=2e-9)
+        for k in range(a + 1, b):
+            assert wps[k]["time"] - wps[a]["time"] == pytest.approx(timing.profile_time((k - a) / (b - a), T, V, A),
+                                                                    abs=2e-9)
+        if periods[a] is not None and T > timing.MIN_SEGMENT_S:
+            assert V / A == pytest.approx(periods[a])  # the acceleration lasts one swing
+    for x, y in zip(wps, wps[1:]):
+        dt = y["time"] - x["time"]
         assert dt > 0
-        T, V, A = timing.segment_profile(bounds)
-        assert dt == pytest.approx(T, abs=2e-9)
-        for d, v, acc in bounds:
+        for d, v, acc in timing.segment_bounds(x, y, doc["drones"], doc["object"]["com"], limits):
             assert d / dt <= v + 1e-9
+    assert check.check_timing(doc) == []
+    if scenario == "square_with_single_drone":
+        assert all(p is not None for p in periods[:-1])  # carried in the air all along
+
+
+def test_a_tipping_plan_is_timed_by_its_turn_too(timed):
+    wps = timed["waypoints"]
     turns = [abs(timing.angle_step(a["object_pose"][2], b["object_pose"][2])) for a, b in zip(wps, wps[1:])]
-    assert max(turns) > 0.05  # the tipping plan turns: its time comes from the turn rate too
+    assert max(turns) > 0.05
     assert check.check_timing(timed) == []
+
+
+def test_a_change_of_contact_or_of_direction_stops_the_plan():
+    doc = planned("square_on_surface", "1", "default", 0).document
+    wps = doc["waypoints"]
+    periods = timing.swing_periods(doc)
+    for k in range(1, len(wps) - 1):
+        same = [(c["type"], c["mode"]) for c in wps[k]["contacts"]] == \
+            [(c["type"], c["mode"]) for c in wps[k - 1]["contacts"]]
+        if not same:
+            assert not timing.flies_through(wps, k, doc["object"]["com"], periods)
+    turned = copy.deepcopy(wps)
+    k = next(k for k in range(1, len(wps) - 1) if timing.flies_through(wps, k, doc["object"]["com"], periods))
+    turned[k + 1]["drone_positions"][0] = (2 * np.asarray(turned[k]["drone_positions"][0])
+                                           - np.asarray(turned[k - 1]["drone_positions"][0])
+                                           + np.array([0.0, 0.5])).tolist()  # drone 0 turns up there
+    assert not timing.flies_through(turned, k, doc["object"]["com"], periods)
 
 
 def test_check_catches_fast_drones_and_bad_times(timed):
@@ -109,3 +147,24 @@ def test_check_catches_fast_drones_and_bad_times(timed):
     # the checker's rest-to-rest time is the profile's duration
     for d, v, a in ((0.05, 1.0, 1.0), (3.0, 1.0, 1.0), (0.4, 0.5, 2.0)):
         assert check.rest_to_rest_time(d, v, a) == pytest.approx(timing.segment_profile([(d, v, a)])[0])
+
+
+def test_check_refuses_a_plan_flown_through_a_change_or_not_ending_at_rest():
+    doc = planned("square_on_surface", "2", "default", 0).document
+    wps = doc["waypoints"]
+    k = next(k for k in range(1, len(wps) - 1)
+             if [(c["type"], c["mode"]) for c in wps[k]["contacts"]] !=
+             [(c["type"], c["mode"]) for c in wps[k - 1]["contacts"]])
+    assert wps[k]["stop"]  # where a contact changes, the plan stops
+    through = copy.deepcopy(doc)
+    through["waypoints"][k]["stop"] = False
+    assert any(e.startswith(f"waypoint {k}: flown through (stop false) where its contacts change")
+               for e in check.check_timing(through))
+    moving = copy.deepcopy(doc)
+    moving["waypoints"][-1]["stop"] = False
+    assert any("the plan starts and ends at rest" in e for e in check.check_timing(moving))
+    old = copy.deepcopy(doc)  # a plan written before runs: no stops, every segment from rest to rest
+    for w in old["waypoints"]:
+        del w["stop"]
+    assert any("faster than its limits allow" in e for e in check.check_timing(old)) == \
+        any(not w["stop"] for w in doc["waypoints"])

@@ -266,13 +266,47 @@ def rest_to_rest_time(d: float, v: float, a: float) -> float:
     return d / v + v / a
 
 
+#: At a waypoint the plan flies through (``"stop": false``), every mover's next move differs from its
+#: last one by at most this fraction of the larger of the two (timing.THROUGH_TOLERANCE).
+THROUGH_TOL = 0.25
+
+
+def _movers(doc: dict, k: int) -> List[tuple]:
+    """(name, unit, move vector, speed, acceleration) of every mover with limits on segment k->k+1:
+    each drone straight between its positions, the object's centre of mass and its turn."""
+    wps = doc["waypoints"]
+    lim = doc.get("request", {}).get("timing") or {}
+    com_body = np.asarray(doc["object"]["com"], float)
+    out = []
+    p0, p1 = np.asarray(wps[k]["drone_positions"], float), np.asarray(wps[k + 1]["drone_positions"], float)
+    for j, d in enumerate(doc["drones"]):
+        if "max_speed" in d and "max_acceleration" in d:
+            out.append((d["name"], "m", p1[j] - p0[j], d["max_speed"], d["max_acceleration"]))
+    q0, q1 = np.asarray(wps[k]["object_pose"], float), np.asarray(wps[k + 1]["object_pose"], float)
+    if "max_speed" in lim and "max_acceleration" in lim:
+        c0, c1 = q0[:2] + _rot(q0[2]) @ com_body, q1[:2] + _rot(q1[2]) @ com_body
+        out.append(("the object", "m", c1 - c0, lim["max_speed"], lim["max_acceleration"]))
+    if "max_turn_rate" in lim and "max_angular_acceleration" in lim:
+        turn = (q1[2] - q0[2] + math.pi) % (2 * math.pi) - math.pi
+        out.append(("the object's turn", "rad", np.array([turn]), lim["max_turn_rate"],
+                    lim["max_angular_acceleration"]))
+    return out
+
+
+def _modes(w: dict) -> list:
+    return [(c.get("type"), c.get("mode"), c.get("drone")) for c in w.get("contacts", [])]
+
+
 def check_timing(doc: dict) -> List[str]:
-    """The waypoints' ``time``: 0 at the first waypoint, strictly increasing, and every segment long
-    enough for each mover to go from rest to rest within its limits (every waypoint is an
-    equilibrium, so the plan stops there): each drone straight between its positions within its
-    ``max_speed`` and ``max_acceleration``, the object's centre of mass and its turn within
-    ``request.timing`` (``max_speed``, ``max_acceleration``, ``max_turn_rate``,
-    ``max_angular_acceleration``). A plan without times (older plans) has nothing to check; a plan
+    """The waypoints' ``time`` and ``stop``: time 0 at the first waypoint and strictly increasing; the
+    plan at rest at the first and the last waypoint and wherever ``stop`` is true or missing (plans
+    written before runs stop everywhere). Between two stops (a run), every mover (each drone
+    straight between its positions within its ``max_speed`` and ``max_acceleration``, the object's
+    centre of mass and its turn within ``request.timing``: ``max_speed``, ``max_acceleration``,
+    ``max_turn_rate``, ``max_angular_acceleration``) covers its run's path in at least the time it
+    needs from rest to rest, and no segment faster on average than its speed limit; at a waypoint
+    flown through, the contacts and modes are those of the waypoint before, and every mover's next
+    move is within THROUGH_TOL of its last one. A plan without times has nothing to check; a plan
     with times on some waypoints only is a violation."""
     wps = doc["waypoints"]
     have = [("time" in w) for w in wps]
@@ -286,33 +320,48 @@ def check_timing(doc: dict) -> List[str]:
         return [f"waypoint times {times[:5]}...: must be finite numbers"]
     if abs(times[0]) > 1e-9:
         errs.append(f"waypoint 0: time {times[0]} is not 0")
-    lim = doc.get("request", {}).get("timing") or {}
-    com_body = np.asarray(doc["object"]["com"], float)
+    for k in (0, len(wps) - 1):
+        if wps[k].get("stop", True) is not True:
+            errs.append(f"waypoint {k}: stop {wps[k].get('stop')!r}: the plan starts and ends at rest")
     for k in range(len(wps) - 1):
-        dt = times[k + 1] - times[k]
-        tag = f"waypoint {k}->{k + 1}"
-        if not dt > 0:
-            errs.append(f"{tag}: time does not increase ({times[k]} to {times[k + 1]})")
+        if not times[k + 1] - times[k] > 0:
+            errs.append(f"waypoint {k}->{k + 1}: time does not increase ({times[k]} to {times[k + 1]})")
+    if errs:
+        return errs
+    first = 0
+    for k in range(1, len(wps)):
+        if k < len(wps) - 1 and wps[k].get("stop", True) is False:
             continue
-        movers = []
-        p0, p1 = np.asarray(wps[k]["drone_positions"], float), np.asarray(wps[k + 1]["drone_positions"], float)
-        for j, d in enumerate(doc["drones"]):
-            if "max_speed" in d and "max_acceleration" in d:
-                movers.append((d["name"], "m", float(np.linalg.norm(p1[j] - p0[j])), d["max_speed"],
-                               d["max_acceleration"]))
-        q0, q1 = np.asarray(wps[k]["object_pose"], float), np.asarray(wps[k + 1]["object_pose"], float)
-        if "max_speed" in lim and "max_acceleration" in lim:
-            c0, c1 = q0[:2] + _rot(q0[2]) @ com_body, q1[:2] + _rot(q1[2]) @ com_body
-            movers.append(("the object", "m", float(np.linalg.norm(c1 - c0)), lim["max_speed"],
-                           lim["max_acceleration"]))
-        if "max_turn_rate" in lim and "max_angular_acceleration" in lim:
-            turn = abs((q1[2] - q0[2] + math.pi) % (2 * math.pi) - math.pi)
-            movers.append(("the object's turn", "rad", turn, lim["max_turn_rate"], lim["max_angular_acceleration"]))
-        for name, unit, dist, v, a in movers:
-            need = rest_to_rest_time(dist, v, a)
-            if need > dt * (1 + SPEED_TOL) + 1e-12:
-                errs.append(f"{tag}: {name} moves {dist:.4g} {unit} in {dt:.4g} s, faster than its limits allow "
-                            f"(speed {v}, acceleration {a}: at least {need:.4g} s from rest to rest)")
+        errs += _run_timing(doc, first, k)
+        first = k
+    return errs
+
+
+def _run_timing(doc: dict, first: int, last: int) -> List[str]:
+    """check_timing's rules for the run from waypoint ``first`` to ``last`` (at rest at both)."""
+    wps = doc["waypoints"]
+    errs = []
+    moves = [_movers(doc, k) for k in range(first, last)]
+    for k in range(first + 1, last):  # flown through
+        if _modes(wps[k]) != _modes(wps[k - 1]):
+            errs.append(f"waypoint {k}: flown through (stop false) where its contacts change")
+        for (name, _, a, _, _), (_, _, b, _, _) in zip(moves[k - 1 - first], moves[k - first]):
+            if np.linalg.norm(b - a) > THROUGH_TOL * max(np.linalg.norm(a), np.linalg.norm(b)) + 1e-9:
+                errs.append(f"waypoint {k}: flown through (stop false) where {name} turns or changes pace "
+                            f"(its moves {np.round(a, 4).tolist()} and {np.round(b, 4).tolist()})")
+    dt_run = wps[last]["time"] - wps[first]["time"]
+    tag = f"waypoint {first}->{last}" if last > first + 1 else f"waypoint {first}->{first + 1}"
+    for i, (name, unit, _, v, a) in enumerate(moves[0]):
+        dists = [float(np.linalg.norm(m[i][2])) for m in moves]
+        for k, d in zip(range(first, last), dists):
+            dt = wps[k + 1]["time"] - wps[k]["time"]
+            if d > v * dt * (1 + SPEED_TOL) + 1e-12:
+                errs.append(f"waypoint {k}->{k + 1}: {name} moves {d:.4g} {unit} in {dt:.4g} s, faster than its "
+                            f"speed limit {v} allows")
+        need = rest_to_rest_time(sum(dists), v, a)
+        if need > dt_run * (1 + SPEED_TOL) + 1e-12:
+            errs.append(f"{tag}: {name} moves {sum(dists):.4g} {unit} in {dt_run:.4g} s, faster than its limits "
+                        f"allow (speed {v}, acceleration {a}: at least {need:.4g} s from rest to rest)")
     return errs
 
 

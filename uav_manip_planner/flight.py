@@ -162,8 +162,7 @@ def timed(doc: dict) -> dict:
         return doc
     out = dict(doc)
     out["waypoints"] = [dict(w) for w in wps]
-    limits = timing.ObjectLimits(**((doc.get("request") or {}).get("timing") or {}))
-    timing.assign_times(out["waypoints"], doc["drones"], doc["object"]["com"], limits)
+    timing.assign_times(out, timing.ObjectLimits(**((doc.get("request") or {}).get("timing") or {})))
     return out
 
 
@@ -181,22 +180,7 @@ def reference(doc: dict, t: np.ndarray) -> Dict[str, np.ndarray]:
     limits = timing.ObjectLimits(**((doc.get("request") or {}).get("timing") or {}))
     t = np.asarray(t, float)
     n_seg = max(0, len(wps) - 1)
-    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, max(0, n_seg - 1))
-    s = np.ones_like(t) if n_seg == 0 else np.zeros_like(t)
-    ds = np.zeros_like(t)
-    dds = np.zeros_like(t)
-    for seg in range(n_seg):
-        sel = k == seg
-        if not sel.any():
-            continue
-        dt = times[seg + 1] - times[seg]
-        T, V, A = timing.segment_profile(timing.segment_bounds(wps[seg], wps[seg + 1], doc["drones"],
-                                                               doc["object"]["com"], limits))
-        if abs(T - dt) > 1e-6 * max(1.0, dt):  # times not of timing.py: the triangle of that duration
-            T, V, A = dt, 2.0 / dt, 4.0 / (dt * dt)
-        s[sel], ds[sel], dds[sel] = timing.profile((t[sel] - times[seg]) * (T / dt), T, V, A)
-        ds[sel] *= T / dt
-        dds[sel] *= (T / dt) ** 2
+    k, s, ds, dds = timing.phase(doc, limits, t)
     obj = np.zeros((len(t), 3))
     dp = np.zeros_like(pos)
     if n_seg:

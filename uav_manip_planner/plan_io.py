@@ -112,7 +112,7 @@ def build_document(scenario: Scenario, result: TreeResult, mech: Mechanics, plan
                         for s in scenario.environment],
         "waypoints": waypoints,
     }
-    timing.assign_times(waypoints, doc["drones"], scenario.obj.com, object_limits)
+    timing.assign_times(doc, object_limits)
     if waypoints:
         stats["duration_s"] = waypoints[-1]["time"]
     return doc

@@ -1,13 +1,18 @@
-"""Time along a plan: when each waypoint is reached (the plan document's ``"time"`` key).
+"""Time along a plan: when each waypoint is reached and where the plan stops (the plan
+document's ``"time"`` and ``"stop"`` keys).
 
-Every waypoint is a static equilibrium (3.19)-(3.21), so the motion between
-two waypoints starts and ends at rest: each segment k -> k+1 is flown on one
-rest-to-rest trapezoidal profile s(tau), 0 <= tau <= T_k, s(0) = 0,
-s(T_k) = 1, shared by every moving thing of the segment (the object along
-the constant body twist of (3.7)-(3.8), each drone along the straight line
-between its two positions). A thing that moves a distance d on the segment
-has speed d s' and acceleration d s''; its limits (v, a) bound the profile's
-peak rate and acceleration by v / d and a / d. The segment's profile is the
+Every waypoint is a static equilibrium (3.19)-(3.21). The plan is flown in
+runs, each from rest to rest on one trapezoidal profile s(tau), s from 0 to
+1, shared by every moving thing (the object along the constant body twist
+of (3.7)-(3.8) of each segment, each drone along the straight line between
+its positions): a run is a sequence of segments flown through without
+stopping where nothing changes (``flies_through``: the same contacts and
+modes, no contact skimmed, every mover's next move within
+THROUGH_TOLERANCE of its last, the same swing), at an even pace in segments
+(s = i / m at the run's i-th of m waypoints); every other waypoint is a
+stop. A thing that moves a distance d on a segment of a run of m has speed
+m d s' and acceleration m d s''; its limits (v, a) bound the profile's peak
+rate and acceleration by v / (m d) and a / (m d). The run's profile is the
 fastest trapezoid within the tightest of these bounds (all of them hold):
 
 - each drone: ``max_speed`` and ``max_acceleration`` of its model
@@ -19,14 +24,22 @@ fastest trapezoid within the tightest of these bounds (all of them hold):
   5% of the weight by default) stay small against the weight and the
   contact forces the waypoints balance.
 
-``segment_profile`` and ``profile`` are the same trapezoid for the planner
-(times) and for the flight check (reference trajectory between waypoints).
+In the air the object hangs from its cables like a pendulum: where a run
+starts in the air its profile is ``shaped`` to the load's slowest swing
+period (swing.py), its acceleration and deceleration each lasting one
+period, which leaves no swing after either (rest-to-rest profiles of one
+short segment after another pump a swing up, and a carry accelerated to its
+cruise in less than a period swings through the whole carry).
+
+``run_profiles`` and ``phase`` are the same runs and trapezoids for the
+planner (times) and for the flight check (reference trajectory between
+waypoints).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -36,6 +49,9 @@ DEFAULT_DRONE_MAX_SPEED = 1.0
 """m/s: a drone model without ``max_speed``."""
 DEFAULT_DRONE_MAX_ACCELERATION = 1.0
 """m/s^2: a drone model without ``max_acceleration``."""
+THROUGH_TOLERANCE = 0.25
+"""Consecutive moves of every mover that differ by at most this fraction of the larger one, and swing
+periods that differ by at most this fraction, are flown through without stopping (``flies_through``)."""
 MIN_SEGMENT_S = 0.02
 """s: the shortest segment; one in which nothing moves (or almost nothing) takes this long, so that
 times strictly increase."""
@@ -128,16 +144,167 @@ def drone_max_acceleration(d) -> float:
     return DEFAULT_DRONE_MAX_ACCELERATION if v is None else float(v)
 
 
-def assign_times(waypoints: List[dict], drones: Sequence[dict], com_body, limits: ObjectLimits = ObjectLimits()
-                 ) -> List[dict]:
-    """Set ``"time"`` (s from the first waypoint) on every waypoint, in place; return the list.
+def shaped(T: float, V: float, A: float, period: Optional[float]) -> Tuple[float, float, float]:
+    """The trapezoid (T, V, A) made swing-free for a load that swings with ``period`` (None: it does
+    not): its acceleration and its deceleration each last exactly one period, which leaves the
+    swing at rest after each (a pulse of one period excites no residual swing), the fastest such
+    within the rate V and the acceleration A. A near-instant move (MIN_SEGMENT_S) stays as it is."""
+    if period is None or period <= 0.0 or T <= MIN_SEGMENT_S:
+        return T, V, A
+    V = min(V, 1.0 / period, A * period)  # no negative cruise; the acceleration within A
+    return period + 1.0 / V, V, V / period
 
-    ``drones`` are the plan document's drone entries (``max_speed``,
-    ``max_acceleration``), ``com_body`` the object's centre of mass (body
-    frame). Segment k takes the duration of ``segment_profile`` over its bounds."""
-    t = 0.0
-    for k, w in enumerate(waypoints):
-        if k:
-            t += segment_profile(segment_bounds(waypoints[k - 1], w, drones, com_body, limits))[0]
-        w["time"] = round(t, 9)
-    return waypoints
+
+def _moves(w0: dict, w1: dict, com_body) -> List[np.ndarray]:
+    """What moves from waypoint w0 to w1: each drone's displacement, the centre of mass's, the turn."""
+    d = np.asarray(w1["drone_positions"], float) - np.asarray(w0["drone_positions"], float)
+    com = com_of(w1["object_pose"], com_body) - com_of(w0["object_pose"], com_body)
+    return list(d) + [com, np.array([angle_step(w0["object_pose"][2], w1["object_pose"][2])])]
+
+
+def _contact_modes(w: dict) -> list:
+    """A waypoint's contacts without their places and forces: kind, mode, drone, normal."""
+    return [(c.get("type"), c.get("mode"), c.get("drone"), tuple(np.round(c.get("normal") or (), 3)))
+            for c in w.get("contacts", [])]
+
+
+def flies_through(waypoints: List[dict], k: int, com_body, periods: Sequence[Optional[float]]) -> bool:
+    """Whether the plan flies through interior waypoint k without stopping: the motion from it has
+    the contacts and modes of the motion to it (``_contact_modes``), the load swings there as
+    before it (no swing, or a period within THROUGH_TOLERANCE of the last waypoint's), and every
+    mover's next move differs from its last one by at most THROUGH_TOLERANCE of the larger of the
+    two (a straight, even carry or slide; a corner, a turn back or a change of pace stops)."""
+    w_prev, w, w_next = waypoints[k - 1], waypoints[k], waypoints[k + 1]
+    if _contact_modes(w_prev) != _contact_modes(w) or any(c.get("mode") == "separate" for c in w["contacts"]):
+        return False  # a contact comes or goes, or the object skims one it leaves
+    p0, p1 = periods[k - 1], periods[k]
+    if (p0 is None) != (p1 is None) or (p0 is not None and abs(p1 - p0) > THROUGH_TOLERANCE * max(p0, p1)):
+        return False
+    if p1 is None and in_the_air(w):
+        return False  # held in the air with no swing to shape for (the drones' own give is unknown)
+    for a, b in zip(_moves(w_prev, w, com_body), _moves(w, w_next, com_body)):
+        if np.linalg.norm(b - a) > THROUGH_TOLERANCE * max(np.linalg.norm(a), np.linalg.norm(b)) + 1e-9:
+            return False
+    return True
+
+
+def in_the_air(w: dict) -> bool:
+    from .swing import in_the_air as air
+    return air(w)
+
+
+def swing_periods(doc: dict) -> List[Optional[float]]:
+    """Each waypoint's swing period (swing.waypoint_period; None on the ground)."""
+    from .swing import waypoint_period
+    return [waypoint_period(doc, w) for w in doc["waypoints"]]
+
+
+def runs(doc: dict, periods: Optional[Sequence[Optional[float]]] = None, planned: bool = False
+         ) -> List[Tuple[int, int]]:
+    """The plan's runs, (first, last) waypoint indices: each flown from rest to rest, through the
+    waypoints between (``flies_through``); the last waypoint of a run is the first of the next.
+    With ``planned``, the runs the document's waypoints say (``"stop"``; a waypoint without it is a
+    stop, as in plans written before runs)."""
+    wps = doc["waypoints"]
+    if not planned:
+        periods = swing_periods(doc) if periods is None else periods
+    out, first = [], 0
+    for k in range(1, len(wps)):
+        if planned:
+            stop = k == len(wps) - 1 or wps[k].get("stop", True)
+        else:
+            stop = k == len(wps) - 1 or not flies_through(wps, k, doc["object"]["com"], periods)
+        if stop:
+            out.append((first, k))
+            first = k
+    return out
+
+
+def run_profile(doc: dict, first: int, last: int, limits: ObjectLimits, period: Optional[float]
+                ) -> Tuple[float, float, float]:
+    """The rest-to-rest trapezoid (T, V, A) of the run from waypoint ``first`` to ``last``, s from 0 to
+    1 at an even pace in segments (s = (k - first) / (last - first) at waypoint k): every segment's
+    bounds with its distances counted as if each of the run's segments were as long
+    (segment_profile), ``shaped`` for the swing period of the run's first waypoint."""
+    wps, m = doc["waypoints"], last - first
+    bounds = [(d * m, v, a) for k in range(first, last)
+              for d, v, a in segment_bounds(wps[k], wps[k + 1], doc["drones"], doc["object"]["com"], limits)]
+    return shaped(*segment_profile(bounds), period)
+
+
+def run_profiles(doc: dict, limits: ObjectLimits, planned: bool = False
+                 ) -> List[Tuple[int, int, Tuple[float, float, float]]]:
+    """Every run of the plan document (``runs``) with its trapezoid (``run_profile``)."""
+    periods = swing_periods(doc)
+    return [(a, b, run_profile(doc, a, b, limits, periods[a])) for a, b in runs(doc, periods, planned)]
+
+
+def profile_time(s: float, T: float, V: float, A: float) -> float:
+    """The time at which the trapezoid (T, V, A) reaches s (the inverse of ``profile``)."""
+    ta = V / A
+    s_a = 0.5 * A * ta * ta
+    if s <= s_a:
+        return math.sqrt(2.0 * s / A)
+    if s <= 1.0 - s_a:
+        return ta + (s - s_a) / V
+    return T - math.sqrt(max(0.0, 2.0 * (1.0 - s) / A))
+
+
+def assign_times(doc: dict, limits: ObjectLimits = ObjectLimits()) -> dict:
+    """Set ``"time"`` (s from the first waypoint) and ``"stop"`` (whether the plan comes to rest
+    there: the ends of the runs) on every waypoint of the plan document, in place; return it. Each
+    run (``run_profiles``: the drones' ``max_speed`` and ``max_acceleration`` of the document's
+    drone entries, the object's limits, the load's swing) takes its trapezoid's duration, its
+    waypoints at an even pace in segments along it."""
+    wps = doc["waypoints"]
+    if not wps:
+        return doc
+    wps[0]["time"], wps[0]["stop"] = 0.0, True
+    for first, last, (T, V, A) in run_profiles(doc, limits):
+        t0, m = wps[first]["time"], last - first
+        for k in range(first + 1, last + 1):
+            wps[k]["time"] = round(t0 + (T if k == last else profile_time((k - first) / m, T, V, A)), 9)
+            wps[k]["stop"] = k == last
+    return doc
+
+
+def phase(doc: dict, limits: ObjectLimits, t: np.ndarray):
+    """Where a timed plan document is at times t (s from its first waypoint; clipped to the plan):
+    the segment index k, the phase s in [0, 1] along it, and ds/dt, d2s/dt2 ((n,) arrays each).
+    The document's runs (its ``"stop"``s) where their durations are those of ``assign_times``; else
+    every segment from rest to rest (on its own trapezoid where its duration is that one's, else on
+    the triangle of its duration)."""
+    wps = doc["waypoints"]
+    t = np.asarray(t, float)
+    times = np.array([w["time"] for w in wps], float)
+    n_seg = len(wps) - 1
+    k = np.zeros(len(t), int)
+    s, ds, dds = (np.ones_like(t) if n_seg == 0 else np.zeros_like(t)), np.zeros_like(t), np.zeros_like(t)
+    if n_seg == 0:
+        return k, s, ds, dds
+    spans = run_profiles(doc, limits, planned=True)
+    if not all(abs(T - (times[b] - times[a])) <= 1e-6 * max(1.0, T) for a, b, (T, _, _) in spans):
+        spans = [(a, a + 1, _own_profile(doc, a, limits, times[a + 1] - times[a])) for a in range(n_seg)]
+    for r, (a, b, (T, V, A)) in enumerate(spans):
+        sel = (t >= times[a]) & ((t < times[b]) | (r == len(spans) - 1))
+        if r == 0:
+            sel |= t < times[0]
+        if not sel.any():
+            continue
+        scale = T / (times[b] - times[a])
+        u, du, ddu = profile((t[sel] - times[a]) * scale, T, V, A)
+        m = b - a
+        sigma = m * u
+        kk = np.minimum(np.floor(sigma).astype(int), m - 1)
+        k[sel] = a + kk
+        s[sel] = sigma - kk
+        ds[sel] = m * du * scale
+        dds[sel] = m * ddu * scale ** 2
+    return k, s, ds, dds
+
+
+def _own_profile(doc: dict, a: int, limits: ObjectLimits, dt: float) -> Tuple[float, float, float]:
+    """Segment a's rest-to-rest trapezoid where its duration is that one's, else the triangle of it."""
+    wps = doc["waypoints"]
+    T, V, A = segment_profile(segment_bounds(wps[a], wps[a + 1], doc["drones"], doc["object"]["com"], limits))
+    return (T, V, A) if abs(T - dt) <= 1e-6 * max(1.0, dt) else (dt, 2.0 / dt, 4.0 / (dt * dt))

@@ -1,0 +1,49 @@
+"""The swing period of a load hanging from its cables (swing.py), against pendulums of known period."""
+import math
+
+import pytest
+
+from uav_manip_planner import swing
+
+G = 9.81
+SQUARE_I = 1.0 / 6.0  # a 1 kg unit square about its centre
+
+
+@pytest.mark.parametrize("length,mass", [(1.0, 1.0), (2.0, 1.0), (1.0, 5.0)])
+def test_two_parallel_cables_swing_as_a_simple_pendulum_of_their_length(length, mass):
+    """Cables of equal length from the top corners, drones straight above: a parallelogram, the
+    square translates on circles of the cable length, 2 pi sqrt(L / g) whatever its mass."""
+    cables = [([-0.5, 0.5], [-0.5, 0.5 + length]), ([0.5, 0.5], [0.5, 0.5 + length])]
+    p = swing.period(mass, mass * SQUARE_I, [0.0, 0.0], G, [0.0, 0.0, 0.0], cables)
+    assert p == pytest.approx(2 * math.pi * math.sqrt(length / G), rel=1e-4)
+
+
+def test_one_cable_swings_slower_than_its_length_alone():
+    """From the top middle on a 1 m cable, the square swings as a double pendulum whose slowest mode
+    is slower than a point on 1 m and than the compound pendulum of the cable and the square
+    pivoting rigidly together would be faster: between 2 pi sqrt(1 / g) and 2 pi sqrt(1.5 / g) * 1.1."""
+    p = swing.period(1.0, SQUARE_I, [0.0, 0.0], G, [0.0, 0.0, 0.0], [([0.0, 0.5], [0.0, 1.5])])
+    rigid = 2 * math.pi * math.sqrt((1.5 ** 2 + SQUARE_I) / (1.5 * G))  # rod and square as one body
+    assert 2 * math.pi * math.sqrt(1.0 / G) < p
+    assert p == pytest.approx(rigid, rel=0.02)
+
+
+def test_no_swing_where_the_cables_do_not_hold_it_or_hold_it_rigidly():
+    off = [([0.0, 0.5], [0.5, 1.4])]  # a cable pulling sideways holds nothing still
+    assert swing.period(1.0, SQUARE_I, [0.0, 0.0], G, [0.0, 0.0, 0.0], off) is None
+    splayed = [([-0.5, 0.5], [-1.0, 1.3]), ([0.5, 0.5], [1.0, 1.3])]  # their lines meet at (0, -0.3)
+    rigid = splayed + [([0.1, 0.5], [0.1, 1.5])]  # a third cable whose line misses that point
+    assert swing.period(1.0, SQUARE_I, [0.0, 0.0], G, [0.0, 0.0, 0.0], rigid) is None
+    concurrent = splayed + [([0.0, 0.5], [0.0, 1.5])]  # through it: the square may still turn about it
+    assert swing.period(1.0, SQUARE_I, [0.0, 0.0], G, [0.0, 0.0, 0.0], concurrent) > 0.5
+
+
+def test_a_waypoint_touching_the_ground_has_no_swing():
+    doc = {"object": {"mass": 1.0, "inertia": SQUARE_I, "com": [0.0, 0.0]}, "gravity": G,
+           "drones": [{"attachment": [-0.5, 0.5]}, {"attachment": [0.5, 0.5]}]}
+    w = {"object_pose": [0.0, 0.0, 0.0], "drone_positions": [[-0.5, 1.5], [0.5, 1.5]],
+         "contacts": [{"type": "attachment", "drone": 0, "mode": "strained"},
+                      {"type": "attachment", "drone": 1, "mode": "strained"}]}
+    assert swing.waypoint_period(doc, w) == pytest.approx(2 * math.pi * math.sqrt(1.0 / G), rel=1e-4)
+    w["contacts"].append({"type": "environment", "mode": "fixed"})
+    assert swing.waypoint_period(doc, w) is None
