@@ -118,6 +118,19 @@ def test_a_goal_against_a_wall_the_drones_cannot_hang_at_is_kept_for_the_poses_b
     assert r.document["stats"]["end_goal_distance"] < 0.2
 
 
+def _held_clear(mech, st):
+    """The static hold at the state: its forces balance the object (3.20), and every drone and
+    cable is clear of the environment. Returns its drones."""
+    modes, lam, ds = mech.static_hold(st)
+    assert np.linalg.norm(st.G @ lam + st.F_e) < 1e-6
+    assert ds.valid, ds.reason
+    attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
+    for j in range(len(st.att)):
+        assert mech.bodies.drone_clear(j, ds.positions[j], st.q)
+        assert not mech.bodies.cable_in_environment(attach[j], ds.positions[j])
+    return ds
+
+
 def test_drones_under_a_shelf_both_lean_their_cables_out_from_under_it():
     """A box resting under an overhang (test/data/overhang_corridor.yaml, its middle): straight up
     neither drone has room, and leaning one cable alone leaves the other under the shelf. Both
@@ -129,14 +142,8 @@ def test_drones_under_a_shelf_both_lean_their_cables_out_from_under_it():
     sc = api.load_scenario(path, "park-under")
     mech = Mechanics(sc, lean_cables=True)
     st = mech.state(sc.goal)
-    modes, lam, ds = mech.static_hold(st)
-    assert np.linalg.norm(st.G @ lam + st.F_e) < 1e-6
-    assert ds.valid, ds.reason
-    attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
-    for j in range(2):
-        assert mech.bodies.drone_clear(j, ds.positions[j], st.q)
-        assert not mech.bodies.cable_in_environment(attach[j], ds.positions[j])
-        assert abs(ds.positions[j][0] - 3.0) > 0.6  # outside the shelf (x 2.4 to 3.6)
+    ds = _held_clear(mech, st)
+    assert all(abs(p[0] - 3.0) > 0.6 for p in ds.positions)  # outside the shelf (x 2.4 to 3.6)
     assert Mechanics(sc).static_hold(st) is None  # without leaning: nothing holds it
     api.check_request(sc, sc.start, sc.goal, sc.goal_radius, mech, api.planner_options("default"))
 
@@ -151,15 +158,8 @@ def test_a_box_near_the_shelfs_end_is_held_by_cables_leaned_beyond_half_a_radian
     sc = api.load_scenario(str(Path(__file__).parent / "data" / "overhang_corridor.yaml"), "drag-through")
     q = np.array([3.3, 0.2, 0.0])
     mech = Mechanics(sc, lean_cables=True)
-    st = mech.state(q)
-    modes, lam, ds = mech.static_hold(st)
     assert max(abs(a) for a in mechanics.LEAN_ANGLES) > 0.5
-    assert np.linalg.norm(st.G @ lam + st.F_e) < 1e-6
-    assert ds.valid, ds.reason
-    attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
-    for j in range(2):
-        assert mech.bodies.drone_clear(j, ds.positions[j], st.q)
-        assert not mech.bodies.cable_in_environment(attach[j], ds.positions[j])
+    _held_clear(mech, mech.state(q))
     monkeypatch.setattr(mechanics, "LEAN_ANGLES", tuple(a for a in mechanics.LEAN_ANGLES if abs(a) <= 0.5))
     narrow = Mechanics(sc, lean_cables=True)
     assert narrow.static_hold(narrow.state(q)) is None
