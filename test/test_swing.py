@@ -47,3 +47,15 @@ def test_a_waypoint_touching_the_ground_has_no_swing():
     assert swing.waypoint_period(doc, w) == pytest.approx(2 * math.pi * math.sqrt(1.0 / G), rel=1e-4)
     w["contacts"].append({"type": "environment", "mode": "fixed"})
     assert swing.waypoint_period(doc, w) is None
+
+
+def test_many_parallel_cables_share_the_weight_as_the_plan_says_and_swing_as_one():
+    """Six vertical cables under a plank (statically indeterminate: the plan's forces say how they
+    share the weight): with any such share the plank swings as a parallelogram of the cables' length;
+    tensions that do not hold it give no period."""
+    cables = [([x, 0.05], [x, 1.05]) for x in (-1.25, -0.75, -0.25, 0.25, 0.75, 1.25)]
+    weight = 2.0 * G
+    for share in ([1 / 6] * 6, [0.3, 0.05, 0.15, 0.15, 0.05, 0.3]):
+        p = swing.period(2.0, 0.5, [0.0, 0.0], G, [0.0, 0.0, 0.0], cables, [weight * f for f in share])
+        assert p == pytest.approx(2 * math.pi * math.sqrt(1.0 / G), rel=1e-6)
+    assert swing.period(2.0, 0.5, [0.0, 0.0], G, [0.0, 0.0, 0.0], cables, [weight / 12] * 6) is None

@@ -26,58 +26,54 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-_H = 1e-5  # finite-difference step (m, rad)
-
 
 def _rot(th: float) -> np.ndarray:
     c, s = math.cos(th), math.sin(th)
     return np.array([[c, -s], [s, c]])
 
 
-def _gradient_hessian(f, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """Central finite differences of a scalar function of q (3,)."""
-    g = np.zeros(3)
-    h = np.zeros((3, 3))
-    f0 = f(q)
-    for i in range(3):
-        e = np.zeros(3)
-        e[i] = _H
-        fp, fm = f(q + e), f(q - e)
-        g[i] = (fp - fm) / (2 * _H)
-        h[i, i] = (fp - 2 * f0 + fm) / (_H * _H)
-        for j in range(i):
-            d = np.zeros(3)
-            d[j] = _H
-            h[i, j] = h[j, i] = (f(q + e + d) - f(q + e - d) - f(q - e + d) + f(q - e - d)) / (4 * _H * _H)
-    return g, h
+def _turned(th: float) -> np.ndarray:
+    """d/dtheta of the rotation matrix."""
+    c, s = math.cos(th), math.sin(th)
+    return np.array([[-s, -c], [c, -s]])
 
 
 def period(mass: float, inertia: float, com_body, gravity: float, pose,
-           cables: Sequence[Tuple[Sequence[float], Sequence[float]]]) -> Optional[float]:
+           cables: Sequence[Tuple[Sequence[float], Sequence[float]]],
+           tensions: Optional[Sequence[float]] = None) -> Optional[float]:
     """The slowest swing's period (s) of the object at ``pose`` hanging from ``cables``, each
-    (attachment in the body frame, drone position in the world), the drones held; None where the
-    cables alone do not hold it there (no equilibrium with pulling cables), where they leave it no
-    motion (three or more independent cables), or where it hangs unstably."""
+    (attachment in the body frame, drone position in the world), the drones held, with the cables'
+    ``tensions`` (N; default the least-norm ones that hold it: more than two cables share the
+    weight as the forces of the plan say, not by geometry alone); None where the cables alone do
+    not hold it there (no equilibrium with pulling cables), where they leave it no motion (three
+    or more cables not all parallel nor all through one point), or where it hangs unstably."""
     q0 = np.asarray(pose, float)
     com_body = np.asarray(com_body, float)
     if not cables or mass <= 0:
         return None
-
-    def potential(q):
-        return mass * gravity * (q[1] + (_rot(q[2]) @ com_body)[1])
-
-    def length(j):
-        r, d = np.asarray(cables[j][0], float), np.asarray(cables[j][1], float)
-        return lambda q: float(np.linalg.norm(d - (q[:2] + _rot(q[2]) @ r)))
-
-    grad_u, hess_u = _gradient_hessian(potential, q0)
+    R, dR = _rot(q0[2]), _turned(q0[2])
+    c = R @ com_body
+    grad_u = np.array([0.0, mass * gravity, mass * gravity * (dR @ com_body)[1]])
+    hess_u = np.zeros((3, 3))
+    hess_u[2, 2] = -mass * gravity * c[1]
     rows, hessians = [], []
-    for j in range(len(cables)):
-        g, h = _gradient_hessian(length(j), q0)
-        rows.append(g)
+    for r, d in cables:  # phi = |d - a(q)|, a = p + R r: its gradient and Hessian in q
+        r, d = np.asarray(r, float), np.asarray(d, float)
+        e = d - (q0[:2] + R @ r)
+        n = float(np.linalg.norm(e))
+        if n < 1e-9:
+            return None
+        u = e / n
+        Ja = np.column_stack([np.eye(2), dR @ r])
+        rows.append(-u @ Ja)
+        h = Ja.T @ (np.eye(2) - np.outer(u, u)) @ Ja / n
+        h[2, 2] += float(u @ (R @ r))
         hessians.append(h)
     J = np.array(rows)
-    lam, *_ = np.linalg.lstsq(J.T, -grad_u, rcond=None)
+    if tensions is None:
+        lam = np.linalg.lstsq(J.T, -grad_u, rcond=1e-9)[0]
+    else:
+        lam = np.asarray(tensions, float)
     weight = mass * gravity
     if np.linalg.norm(J.T @ lam + grad_u) > 1e-6 * max(1.0, weight) or np.any(lam < -1e-9 * max(1.0, weight)):
         return None  # the cables alone do not hold it here
@@ -86,7 +82,6 @@ def period(mass: float, inertia: float, com_body, gravity: float, pose,
     N = vt[rank:].T
     if N.shape[1] == 0:
         return None
-    c = _rot(q0[2]) @ com_body
     Jc = np.array([[1.0, 0.0, -c[1]], [0.0, 1.0, c[0]]])
     M = mass * Jc.T @ Jc + np.diag([0.0, 0.0, max(inertia, 0.0)])
     K = hess_u + sum(l * h for l, h in zip(lam, hessians))
@@ -111,10 +106,11 @@ def waypoint_period(doc: dict, w: dict) -> Optional[float]:
     contacts = w.get("contacts", [])
     if not in_the_air(w):
         return None
-    strained = [c["drone"] for c in contacts if c.get("type") == "attachment" and c.get("mode") == "strained"]
+    strained = [c for c in contacts if c.get("type") == "attachment" and c.get("mode") == "strained"]
     if not strained:
         return None
     obj = doc["object"]
-    cables = [(doc["drones"][j]["attachment"], w["drone_positions"][j]) for j in strained]
+    cables = [(doc["drones"][c["drone"]]["attachment"], w["drone_positions"][c["drone"]]) for c in strained]
+    tensions = [float(np.linalg.norm(c["force"])) for c in strained] if all("force" in c for c in strained) else None
     return period(float(obj["mass"]), float(obj.get("inertia") or 0.0), obj["com"], float(doc["gravity"]),
-                  w["object_pose"], cables)
+                  w["object_pose"], cables, tensions)

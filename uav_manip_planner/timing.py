@@ -44,6 +44,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from .se2 import rotation, wrap
+from .swing import in_the_air, waypoint_period
 
 DEFAULT_DRONE_MAX_SPEED = 1.0
 """m/s: a drone model without ``max_speed``."""
@@ -188,14 +189,8 @@ def flies_through(waypoints: List[dict], k: int, com_body, periods: Sequence[Opt
     return True
 
 
-def in_the_air(w: dict) -> bool:
-    from .swing import in_the_air as air
-    return air(w)
-
-
 def swing_periods(doc: dict) -> List[Optional[float]]:
     """Each waypoint's swing period (swing.waypoint_period; None on the ground)."""
-    from .swing import waypoint_period
     return [waypoint_period(doc, w) for w in doc["waypoints"]]
 
 
