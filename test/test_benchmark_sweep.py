@@ -221,3 +221,13 @@ def test_choose_variants_keeps_the_order_named_without_repeats():
     assert benchmark.choose_variants(["b", "a:2", "a"], every) == [("b", "1"), ("a", "2"), ("a", "1")]
     with pytest.raises(ValueError, match="'a:3'"):
         benchmark.choose_variants(["a:3"], every)
+
+
+def test_the_refusal_table_names_the_scenario_file_not_where_it_lies():
+    reason = ("/somewhere/scenarios/worlds/too_heavy_crate.yaml: variants.lift.goal: [3.0, 1.5, 0.0]: "
+              "not in static equilibrium in the air")
+    rows = [{"scenario": "too_heavy_crate", "variant": "lift", "planner": "default", "expect": "refused",
+             "refused": True, "success": False, "reason": reason, "wall_time_s": 0.01}]
+    table = benchmark.refusals(rows)
+    assert "| too_heavy_crate.yaml: variants.lift.goal: [3.0, 1.5, 0.0]: not in static equilibrium" in table
+    assert "/somewhere" not in table

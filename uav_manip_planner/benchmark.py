@@ -131,6 +131,13 @@ def _pct(rows, key, p):
     return float(np.percentile(vals, p)) if vals else None
 
 
+def _file_named(reason: str) -> str:
+    """A refusal that starts with its scenario file's path, with the file's name alone (the table is
+    the same wherever the package lies; summary.json keeps the whole path)."""
+    head, sep, rest = reason.partition(".yaml: ")
+    return os.path.basename(head) + sep + rest if sep and os.sep in head and " " not in head else reason
+
+
 def refusals(rows: List[dict]) -> str:
     """The table of the variants that expect a refusal (``expect: refused``): refused in how many runs,
     the slowest answer, the reason."""
@@ -144,7 +151,7 @@ def refusals(rows: List[dict]) -> str:
         for p in dict.fromkeys(r["planner"] for r in rows):
             rs = [r for r in rows if (r["scenario"], r["variant"]) == k and r["planner"] == p]
             if rs:
-                reason = next((r["reason"] for r in rs if r.get("refused")), rs[0]["reason"])
+                reason = _file_named(next((r["reason"] for r in rs if r.get("refused")), rs[0]["reason"]))
                 out.append(f"| {k[0]} | {k[1]} | {p} | {sum(bool(r.get('refused')) for r in rs)}/{len(rs)} | "
                            f"{_fmt(max(r['wall_time_s'] for r in rs))} | {reason.replace('|', '/')} |")
     return "\n".join(out) + "\n"
