@@ -20,9 +20,10 @@ of the plan document, nothing else:
   segment starts from (its forces move the object along the segment), plus
   the drone's and (for a strained cable, in equal shares over the n strained
   ones) the object's reference acceleration times mass; p_ref, v_ref the
-  reference drone trajectory of the timed plan (timing.py: every segment rest
-  to rest on the profile s(t), drones on straight lines, the object along the
-  constant body twist (3.7)-(3.8)); x, u the position and velocity of the
+  reference drone trajectory of the timed plan (timing.py: every run of
+  segments rest to rest on one profile s(t), through the waypoints between,
+  shaped to the load's swing in the air; drones on straight lines, the object
+  along each segment's constant body twist (3.7)-(3.8)); x, u the position and velocity of the
   drone's attachment point against the object's reference (strained cables
   only); then saturated to a thrust within max_tilt of vertical and at most
   max_thrust (3.2.3). No integral action: where the plan's forces are wrong,
