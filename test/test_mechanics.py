@@ -458,7 +458,7 @@ def test_the_refusal_told_is_the_placement_closest_to_the_limits():
     ds = m.drones(st, modes, lam * 7.0)
     j = int(np.argmax(np.linalg.norm(ds.thrusts, axis=1)))
     assert told == f"{sc.drones[j].name}: thrust {np.linalg.norm(ds.thrusts[j]):.3f} N above max_thrust " \
-                   f"{sc.drones[j].max_thrust} N"
+                   f"{sc.drones[j].max_thrust} N, with the contacts fixed on 'ground' (2), the cables strained, strained"
     with m.watching_refusals():
         assert m.closest_refusal() is None
 

@@ -681,8 +681,18 @@ class Mechanics:
             reason = self.bodies.placement_problem(q, attach, positions, taut)
             worst = None if reason is None else (math.inf, reason)
         if self._watching and worst is not None and (self._refusal is None or worst[0] < self._refusal[0]):
-            self._refusal = worst
+            self._refusal = (worst[0], f"{worst[1]}, {self.describe_modes(state, modes)}")
         return DroneState(positions, thrusts, forces, reason, over_limit)
+
+    def describe_modes(self, state: PoseState, modes: Modes) -> str:
+        """The modes in words, for a refusal: each environment contact's mode and shape, each cable's
+        mode, e.g. "with the contacts right-slide on 'floor' (2), the cables strained, loose"."""
+        names = [s.name for s in self.scenario.environment]
+        env = [f"{m} on {names[c.shape]!r}" if 0 <= c.shape < len(names) else m
+               for m, c in zip(modes[:len(state.env)], state.env)]
+        grouped = [f"{e} ({env.count(e)})" if env.count(e) > 1 else e for e in dict.fromkeys(env)]
+        cables = ", ".join(modes[len(state.env):])
+        return (f"with the contacts {', '.join(grouped)}, " if env else "in the air, ") + f"the cables {cables}"
 
     @contextlib.contextmanager
     def watching_refusals(self) -> Iterator[None]:
