@@ -350,7 +350,7 @@ def _run_timing(doc: dict, first: int, last: int) -> List[str]:
                 errs.append(f"waypoint {k}: flown through (stop false) where {name} turns or changes pace "
                             f"(its moves {np.round(a, 4).tolist()} and {np.round(b, 4).tolist()})")
     dt_run = wps[last]["time"] - wps[first]["time"]
-    tag = f"waypoint {first}->{last}" if last > first + 1 else f"waypoint {first}->{first + 1}"
+    tag = f"waypoint {first}->{last}"
     for i, (name, unit, _, v, a) in enumerate(moves[0]):
         dists = [float(np.linalg.norm(m[i][2])) for m in moves]
         for k, d in zip(range(first, last), dists):

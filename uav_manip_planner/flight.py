@@ -23,11 +23,12 @@ of the plan document, nothing else:
   reference drone trajectory of the timed plan (timing.py: every run of
   segments rest to rest on one profile s(t), through the waypoints between,
   shaped to the load's swing in the air; drones on straight lines, the object
-  along each segment's constant body twist (3.7)-(3.8)); x, u the position and velocity of the
-  drone's attachment point against the object's reference (strained cables
-  only); then saturated to a thrust within max_tilt of vertical and at most
-  max_thrust (3.2.3). No integral action: where the plan's forces are wrong,
-  the feedback has to make up for them the whole time, which is measured.
+  along each segment's constant body twist (3.7)-(3.8)); x, u the position
+  and velocity of the drone's attachment point against the object's
+  reference (strained cables only); then saturated to a thrust within
+  max_tilt of vertical and at most max_thrust (3.2.3). No integral action:
+  where the plan's forces are wrong, the feedback has to make up for them
+  the whole time, which is measured.
 
 The simulation steps at ``rate_hz`` (240 by default) over the plan's duration,
 then holds the last waypoint for ``settle_s``. Measured along the way

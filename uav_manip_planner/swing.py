@@ -13,11 +13,13 @@ small swings solve
 with N a basis of the motions the cables allow (the null space of the
 constraint Jacobian J), lambda the cable tensions of the equilibrium
 (J^T lambda = -grad U) and M the object's mass matrix in q. The slowest
-mode's period 2 pi / sqrt(min eig(M_r^-1 K_r)) is what timing.py shapes an
-air segment's profile to: a drone motion whose acceleration and deceleration
-each last one period leaves the pendulum at rest after each (zero residual
+mode's period 2 pi / sqrt(min eig(M_r^-1 K_r)) is what timing.py shapes a
+run in the air to: a drone motion whose acceleration and deceleration each
+last one period leaves the pendulum at rest after each (zero residual
 vibration), whereas the rest-to-rest profiles of one short segment after
-another can pump the swing up.
+another can pump the swing up. The tensions lambda are the plan's own
+cable forces where the waypoint lists them (with three or more cables the
+geometry alone does not say how they share the weight).
 """
 from __future__ import annotations
 
