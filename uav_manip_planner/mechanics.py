@@ -446,10 +446,11 @@ class Mechanics:
         forces point them (:meth:`solve_forces_towards`), towards room: a drone that has none there
         has its disc or its cable in the environment or the object (against a wall, under an
         overhang). First the cable of the first such drone alone (the others as they are), at the
-        first LEAN_TRIES angles that give it room; where that leaves no valid placement and more than one drone has
-        no room, every such cable at once, at most LEAN_COMBINATIONS combinations of their angles
-        that give each room (the drones under a ceiling or a shelf). The first whose drones are
-        valid, as (lambda, DroneState), or None (remembered per pose and modes: not tried again)."""
+        first LEAN_TRIES angles that give it room; where that leaves no valid placement and more
+        than one drone has no room, every such cable at once, at most LEAN_COMBINATIONS
+        combinations of their angles that give each room (the drones under a ceiling or a shelf).
+        The first whose drones are valid, as (lambda, DroneState), or None (remembered per pose and
+        modes: not tried again)."""
         forces = self.cable_forces(state, modes, lam)
         norm = np.hypot(forces[:, 0], forces[:, 1])
         units = forces / np.where(norm > 0.0, norm, 1.0)[:, None]

@@ -655,12 +655,12 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         normal = _vector(merged.get("normal", [0.0, -1.0]), 2, dpath, dwhere + "normal")
         if np.linalg.norm(normal) < 1e-9:
             raise ScenarioError(f"{path}: {w}normal: {normal.tolist()!r}: must be non-zero")
-        if not _points_into(att, normal / np.linalg.norm(normal), polygons):
+        unit = normal / np.linalg.norm(normal)
+        if not _points_into(att, unit, polygons):
+            hint = f"; did you mean {(0.0 - normal).tolist()!r}?" if _points_into(att, -unit, polygons) else ""
             raise ScenarioError(
                 f"{path}: {w}normal: {normal.tolist()!r}: does not point into the object at its attachment "
-                f"{att.tolist()!r} (it must: the cable pulls away from it)"
-                + (f"; did you mean {(0.0 - normal).tolist()!r}?" if _points_into(att, -normal / np.linalg.norm(normal), polygons)
-                   else ""))
+                f"{att.tolist()!r} (it must: the cable pulls away from it){hint}")
         drones.append(Drone(
             name=_get(merged, "name", str, dpath, dwhere),
             mass=_number(merged, "mass", dpath, dwhere, lo=0.0),
