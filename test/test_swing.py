@@ -1,9 +1,13 @@
 """The swing period of a load hanging from its cables (swing.py), against pendulums of known period."""
 import math
 
+import numpy as np
 import pytest
 
-from uav_manip_planner import swing
+from uav_manip_planner import stability, swing
+from uav_manip_planner.planner import PLANNERS, mechanics_for
+
+from conftest import planned
 
 G = 9.81
 SQUARE_I = 1.0 / 6.0  # a 1 kg unit square about its centre
@@ -59,3 +63,25 @@ def test_many_parallel_cables_share_the_weight_as_the_plan_says_and_swing_as_one
         p = swing.period(2.0, 0.5, [0.0, 0.0], G, [0.0, 0.0, 0.0], cables, [weight * f for f in share])
         assert p == pytest.approx(2 * math.pi * math.sqrt(1.0 / G), rel=1e-6)
     assert swing.period(2.0, 0.5, [0.0, 0.0], G, [0.0, 0.0, 0.0], cables, [weight / 12] * 6) is None
+
+
+@pytest.mark.parametrize("scenario,variant", [("square_with_single_drone", "4"), ("square_on_surface", "3"),
+                                              ("heavy_box_four_drones", "carry")])
+def test_the_period_agrees_with_the_stability_tests_linearisation(scenario, variant):
+    """swing.py works on the plan document alone (the flight check and the times need no mechanics);
+    stability.restoring_rate linearises the same constrained dynamics from the mechanics' state, by
+    differences of the accelerations. In the air the two give the same swing: 2 pi / sqrt(rate)."""
+    r = planned(scenario, variant, "default", 0)
+    mech = mechanics_for(r.scenario, PLANNERS["default"])
+    compared = 0
+    for w in r.document["waypoints"][:-1]:
+        p = swing.waypoint_period(r.document, w)
+        if p is None:
+            continue
+        st = mech.state(np.asarray(w["object_pose"], float))
+        modes = tuple(c["mode"] for c in w["contacts"])
+        lam = mech.solve_forces(st, modes)
+        rate = stability.restoring_rate(r.scenario, st, modes, lam, np.asarray(w["drone_positions"], float))
+        assert 2 * math.pi / math.sqrt(rate) == pytest.approx(p, rel=1e-3)
+        compared += 1
+    assert compared >= 3

@@ -20,6 +20,11 @@ vibration), whereas the rest-to-rest profiles of one short segment after
 another can pump the swing up. The tensions lambda are the plan's own
 cable forces where the waypoint lists them (with three or more cables the
 geometry alone does not say how they share the weight).
+
+stability.restoring_rate linearises the same constrained dynamics (and
+contacts too) from the mechanics' state, by differences of accelerations;
+this module needs only the plan document, as timing.py and the flight check
+do. In the air the two agree (tested): the period is 2 pi / sqrt(rate).
 """
 from __future__ import annotations
 
