@@ -85,3 +85,19 @@ def test_the_period_agrees_with_the_stability_tests_linearisation(scenario, vari
         assert 2 * math.pi / math.sqrt(rate) == pytest.approx(p, rel=1e-3)
         compared += 1
     assert compared >= 3
+
+
+def test_cables_nearly_parallel_swing_as_parallel_ones():
+    """Four cables, the outer two leaned towards each other by 1e-6 or 0.02 rad (their lines no
+    longer parallel to the inner two: a rigid hold of inextensible rods between fixed points)
+    swing as the parallel ones: the drones at their ends give under a tracking controller."""
+    xs = (-0.45, -0.15, 0.15, 0.45)
+    parallel = [([x, 0.25], [x, 1.25]) for x in xs]
+    p = swing.period(3.0, 0.125, [0.0, 0.0], G, [0.0, 0.0, 0.0], parallel)
+    assert p == pytest.approx(2 * math.pi * math.sqrt(1.0 / G), rel=1e-6)
+    for lean in (1e-6, 0.02):
+        tilt = {0: lean, 3: -lean}
+        leaned = [([x, 0.25], [x + math.sin(tilt.get(i, 0.0)), 0.25 + math.cos(tilt.get(i, 0.0))])
+                  for i, x in enumerate(xs)]
+        t = 3.0 * G / (2 * math.cos(lean) + 2)  # every cable the same tension: the weight balanced
+        assert swing.period(3.0, 0.125, [0.0, 0.0], G, [0.0, 0.0, 0.0], leaned, [t] * 4) == pytest.approx(p, rel=0.02)

@@ -101,9 +101,11 @@ def hold_problem(mech: Mechanics, st) -> str:
         if thrust:
             return f"not in static equilibrium {where}: {thrust}"
         hang = hang_angle(mech.scenario, 0)
-        if len(mech.scenario.drones) == 1 and abs(se2.angle_difference(st.q[2], hang)) > 1e-6:
+        off = se2.angle_difference(st.q[2], hang)
+        if len(mech.scenario.drones) == 1 and abs(off) > 1e-6:
             return (f"not in static equilibrium {where}: one cable holds the object in the air only turned to "
-                    f"{hang:.4f} rad (its attachment straight above the centre of mass)")
+                    f"{hang:.7f} rad (its attachment straight above the centre of mass), not {st.q[2]:.7f} rad "
+                    f"({off:.2g} rad off)")
     detail = mech.closest_refusal() or "the cables cannot balance the object's weight and moment there"
     return (f"not in static equilibrium {where}: no contact mode holds it within the drone limits with the "
             f"drone placements tried ({detail})")

@@ -34,6 +34,13 @@ from typing import Optional, Sequence, Tuple
 import numpy as np
 
 
+#: Cables closer than this to constraining a motion (a singular value of the constraint Jacobian
+#: below this share of the largest: cables within about 3 degrees of parallel or of meeting in one
+#: point) leave it free: the drones that hold them are not fixed points but give under a tracking
+#: controller, and such a near-mechanism swings as the mechanism it nearly is.
+RIGID_TOL = 0.05
+
+
 def _rot(th: float) -> np.ndarray:
     c, s = math.cos(th), math.sin(th)
     return np.array([[c, -s], [s, c]])
@@ -53,7 +60,8 @@ def period(mass: float, inertia: float, com_body, gravity: float, pose,
     ``tensions`` (N; default the least-norm ones that hold it: more than two cables share the
     weight as the forces of the plan say, not by geometry alone); None where the cables alone do
     not hold it there (no equilibrium with pulling cables), where they leave it no motion (three
-    or more cables not all parallel nor all through one point), or where it hangs unstably."""
+    or more cables not all parallel nor all through one point, to within RIGID_TOL), or where it
+    hangs unstably."""
     q0 = np.asarray(pose, float)
     com_body = np.asarray(com_body, float)
     if not cables or mass <= 0:
@@ -78,14 +86,14 @@ def period(mass: float, inertia: float, com_body, gravity: float, pose,
         hessians.append(h)
     J = np.array(rows)
     if tensions is None:
-        lam = np.linalg.lstsq(J.T, -grad_u, rcond=1e-9)[0]
+        lam = np.linalg.lstsq(J.T, -grad_u, rcond=RIGID_TOL)[0]
     else:
         lam = np.asarray(tensions, float)
     weight = mass * gravity
     if np.linalg.norm(J.T @ lam + grad_u) > 1e-6 * max(1.0, weight) or np.any(lam < -1e-9 * max(1.0, weight)):
         return None  # the cables alone do not hold it here
     _, sv, vt = np.linalg.svd(J)
-    rank = int(np.count_nonzero(sv > 1e-9 * max(1.0, sv[0])))
+    rank = int(np.count_nonzero(sv > RIGID_TOL * sv[0]))
     N = vt[rank:].T
     if N.shape[1] == 0:
         return None

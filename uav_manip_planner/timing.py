@@ -266,9 +266,8 @@ def assign_times(doc: dict, limits: ObjectLimits = ObjectLimits()) -> dict:
 def phase(doc: dict, limits: ObjectLimits, t: np.ndarray):
     """Where a timed plan document is at times t (s from its first waypoint; clipped to the plan):
     the segment index k, the phase s in [0, 1] along it, and ds/dt, d2s/dt2 ((n,) arrays each).
-    The document's runs (its ``"stop"``s) where their durations are those of ``assign_times``; else
-    every segment from rest to rest (on its own trapezoid where its duration is that one's, else on
-    the triangle of its duration)."""
+    The document's runs (its ``"stop"``s), each on its trapezoid of ``assign_times`` where its
+    duration is that one's (``_profile_of``)."""
     wps = doc["waypoints"]
     t = np.asarray(t, float)
     times = np.array([w["time"] for w in wps], float)
@@ -277,9 +276,8 @@ def phase(doc: dict, limits: ObjectLimits, t: np.ndarray):
     s, ds, dds = (np.ones_like(t) if n_seg == 0 else np.zeros_like(t)), np.zeros_like(t), np.zeros_like(t)
     if n_seg == 0:
         return k, s, ds, dds
-    spans = run_profiles(doc, limits, planned=True)
-    if not all(abs(T - (times[b] - times[a])) <= 1e-6 * max(1.0, T) for a, b, (T, _, _) in spans):
-        spans = [(a, a + 1, _own_profile(doc, a, limits, times[a + 1] - times[a])) for a in range(n_seg)]
+    spans = [(a, b, _profile_of(doc, a, b, limits, ours, times[b] - times[a]))
+             for a, b, ours in run_profiles(doc, limits, planned=True)]
     for r, (a, b, (T, V, A)) in enumerate(spans):
         sel = (t >= times[a]) & ((t < times[b]) | (r == len(spans) - 1))
         if r == 0:
@@ -298,8 +296,16 @@ def phase(doc: dict, limits: ObjectLimits, t: np.ndarray):
     return k, s, ds, dds
 
 
-def _own_profile(doc: dict, a: int, limits: ObjectLimits, dt: float) -> Tuple[float, float, float]:
-    """Segment a's rest-to-rest trapezoid where its duration is that one's, else the triangle of it."""
-    wps = doc["waypoints"]
-    T, V, A = segment_profile(segment_bounds(wps[a], wps[a + 1], doc["drones"], doc["object"]["com"], limits))
-    return (T, V, A) if abs(T - dt) <= 1e-6 * max(1.0, dt) else (dt, 2.0 / dt, 4.0 / (dt * dt))
+def _profile_of(doc: dict, a: int, b: int, limits: ObjectLimits, ours: Tuple[float, float, float], dt: float
+                ) -> Tuple[float, float, float]:
+    """The trapezoid a document's run from waypoint a to b is flown on: ours where its duration dt is
+    ours; else, for one segment, its trapezoid unshaped where dt is that one's (a plan timed before
+    the swing-free runs); else the triangle of duration dt (times from elsewhere)."""
+    if abs(ours[0] - dt) <= 1e-6 * max(1.0, dt):
+        return ours
+    if b == a + 1:
+        wps = doc["waypoints"]
+        T, V, A = segment_profile(segment_bounds(wps[a], wps[b], doc["drones"], doc["object"]["com"], limits))
+        if abs(T - dt) <= 1e-6 * max(1.0, dt):
+            return T, V, A
+    return dt, 2.0 / dt, 4.0 / (dt * dt)
