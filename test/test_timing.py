@@ -168,3 +168,29 @@ def test_check_refuses_a_plan_flown_through_a_change_or_not_ending_at_rest():
         del w["stop"]
     assert any("faster than its limits allow" in e for e in check.check_timing(old)) == \
         any(not w["stop"] for w in doc["waypoints"])
+
+
+def test_a_heavy_load_accelerates_within_the_thrust_its_drones_have_left(monkeypatch):
+    """too_heavy_crate drag: an 8 kg crate slid by two drones near their thrust limit. Every run's
+    acceleration needs of each drone no more than its thrust reserve (its share of the crate and
+    itself, times the acceleration); so timed it flies within the tracking limits, timed by the
+    object's and the drones' own limits alone it lags its reference beyond them."""
+    from uav_manip_planner import flight
+    doc = planned("too_heavy_crate", "drag", "default", 0).document
+    limits = timing.ObjectLimits(**doc["request"]["timing"])
+    wps = doc["waypoints"]
+    for a, b, (T, V, A) in timing.run_profiles(doc, limits, planned=True):
+        m = b - a
+        for k in range(a, b):
+            com = [timing.com_of(w["object_pose"], doc["object"]["com"]) for w in (wps[k], wps[k + 1])]
+            d_com = float(np.linalg.norm(com[1] - com[0]))
+            for d, _, reserve in timing.thrust_reserve_bounds(wps[k], wps[k + 1], doc["drones"], d_com,
+                                                              doc["object"]["mass"]):
+                assert d * m * A <= reserve * (1 + 1e-9)
+    assert flight.fly(doc).success
+    monkeypatch.setattr(timing, "thrust_reserve_bounds", lambda *args: [])
+    unbounded = copy.deepcopy(doc)
+    timing.assign_times(unbounded, limits)
+    assert unbounded["waypoints"][-1]["time"] < wps[-1]["time"]
+    lagging = flight.fly(unbounded)
+    assert lagging.max_pose_error > flight.FlightOptions().max_pose_error

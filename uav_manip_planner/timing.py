@@ -22,7 +22,10 @@ fastest trapezoid within the tightest of these bounds (all of them hold):
   acceleration stay below ``ObjectLimits`` (recorded in the plan's
   ``request.timing``), so that inertial forces (at most mass x 0.5 m/s^2,
   5% of the weight by default) stay small against the weight and the
-  contact forces the waypoints balance.
+  contact forces the waypoints balance;
+- each drone's thrust reserve: what its max_thrust leaves above the plan's
+  thrust must accelerate the drone and its share of the object
+  (``thrust_reserve_bounds``: a load near the drones' limit moves slowly).
 
 In the air the object hangs from its cables like a pendulum: where a run
 starts in the air its profile is ``shaped`` to the load's slowest swing
@@ -53,6 +56,9 @@ DEFAULT_DRONE_MAX_ACCELERATION = 1.0
 THROUGH_TOLERANCE = 0.25
 """Consecutive moves of every mover that differ by at most this fraction of the larger one, and swing
 periods that differ by at most this fraction, are flown through without stopping (``flies_through``)."""
+THRUST_RESERVE_FLOOR = 0.02
+"""The least share of a drone's max_thrust counted as its reserve for accelerating (a plan at its
+thrust limit still moves, slowly)."""
 MIN_SEGMENT_S = 0.02
 """s: the shortest segment; one in which nothing moves (or almost nothing) takes this long, so that
 times strictly increase."""
@@ -122,16 +128,42 @@ def profile(tau: np.ndarray, T: float, V: float, A: float) -> Tuple[np.ndarray, 
     return s, ds, dds
 
 
-def segment_bounds(w0: dict, w1: dict, drones: Sequence[dict], com_body, limits: ObjectLimits):
-    """The (distance, speed, acceleration) bounds of the motion from waypoint w0 to w1."""
+def segment_bounds(w0: dict, w1: dict, drones: Sequence[dict], com_body, limits: ObjectLimits,
+                   object_mass: float = 0.0):
+    """The (distance, speed, acceleration) bounds of the motion from waypoint w0 to w1; with the
+    object's mass, also each drone's thrust reserve (``thrust_reserve_bounds``)."""
     out = []
     p0, p1 = np.asarray(w0["drone_positions"], float), np.asarray(w1["drone_positions"], float)
     for j, d in enumerate(drones):
         out.append((float(np.linalg.norm(p1[j] - p0[j])), drone_max_speed(d), drone_max_acceleration(d)))
     q0, q1 = w0["object_pose"], w1["object_pose"]
-    out.append((float(np.linalg.norm(com_of(q1, com_body) - com_of(q0, com_body))),
-                limits.max_speed, limits.max_acceleration))
+    d_com = float(np.linalg.norm(com_of(q1, com_body) - com_of(q0, com_body)))
+    out.append((d_com, limits.max_speed, limits.max_acceleration))
     out.append((abs(angle_step(q0[2], q1[2])), limits.max_turn_rate, limits.max_angular_acceleration))
+    if object_mass > 0.0:
+        out += thrust_reserve_bounds(w0, w1, drones, d_com, object_mass)
+    return out
+
+
+def thrust_reserve_bounds(w0: dict, w1: dict, drones: Sequence[dict], d_com: float, object_mass: float):
+    """The accelerations the drones' thrust leaves room for: drone j's thrust at the segment's two
+    waypoints is at most |T_j| of its max_thrust, so it can add at most max_thrust - |T_j| (at least
+    THRUST_RESERVE_FLOOR of max_thrust) to accelerate itself and, where its cable is strained, an
+    equal share of the object (as the flight check's feed-forward does): (m_o / n d_com + m_j d_j)
+    s'' within that, as a bound (m_o / n d_com + m_j d_j, inf, reserve)."""
+    out = []
+    p0, p1 = np.asarray(w0["drone_positions"], float), np.asarray(w1["drone_positions"], float)
+    strained = [any(c.get("type") == "attachment" and c.get("drone") == j and c.get("mode") == "strained"
+                    for c in w0.get("contacts", [])) for j in range(len(drones))]
+    n = max(1, sum(strained))
+    for j, d in enumerate(drones):
+        if "max_thrust" not in d or "mass" not in d:
+            continue
+        used = max(float(np.linalg.norm(w["thrusts"][j])) for w in (w0, w1))
+        reserve = max(float(d["max_thrust"]) - used, THRUST_RESERVE_FLOOR * float(d["max_thrust"]))
+        mass_distance = (object_mass / n * d_com if strained[j] else 0.0) + \
+            float(d["mass"]) * float(np.linalg.norm(p1[j] - p0[j]))
+        out.append((mass_distance, math.inf, reserve))
     return out
 
 
@@ -223,7 +255,8 @@ def run_profile(doc: dict, first: int, last: int, limits: ObjectLimits, period: 
     (segment_profile), ``shaped`` for the swing period of the run's first waypoint."""
     wps, m = doc["waypoints"], last - first
     bounds = [(d * m, v, a) for k in range(first, last)
-              for d, v, a in segment_bounds(wps[k], wps[k + 1], doc["drones"], doc["object"]["com"], limits)]
+              for d, v, a in segment_bounds(wps[k], wps[k + 1], doc["drones"], doc["object"]["com"], limits,
+                                            float(doc["object"]["mass"]))]
     return shaped(*segment_profile(bounds), period)
 
 
