@@ -90,7 +90,11 @@ def test_plans_are_timed_by_runs_within_every_limit(scenario, variant):
             assert wps[k]["time"] - wps[a]["time"] == pytest.approx(timing.profile_time((k - a) / (b - a), T, V, A),
                                                                     abs=2e-9)
         if periods[a] is not None and T > timing.MIN_SEGMENT_S:
-            assert V / A == pytest.approx(periods[a])  # the acceleration lasts one swing
+            reach = max(np.linalg.norm(np.subtract(wps[k + 1]["drone_positions"][j], wps[k]["drone_positions"][j]))
+                        for k in range(a, b) for j in range(len(doc["drones"]))) * (b - a)
+            omega = 2 * math.pi / periods[a]
+            # the acceleration lasts one swing, or is so gentle that the swing stays within SWING_TOL
+            assert V / A == pytest.approx(periods[a]) or 2 * reach * A / omega ** 2 <= timing.SWING_TOL * (1 + 1e-9)
     for x, y in zip(wps, wps[1:]):
         dt = y["time"] - x["time"]
         assert dt > 0
@@ -194,3 +198,27 @@ def test_a_heavy_load_accelerates_within_the_thrust_its_drones_have_left(monkeyp
     assert unbounded["waypoints"][-1]["time"] < wps[-1]["time"]
     lagging = flight.fly(unbounded)
     assert lagging.max_pose_error > flight.FlightOptions().max_pose_error
+
+
+def test_a_short_move_in_the_air_takes_a_gentle_profile_when_that_is_faster():
+    """A run in the air is shaped to its swing period (acceleration and deceleration one period
+    each, at least two periods in all); a move short enough may instead accelerate so gently that
+    the load swings at most SWING_TOL (2 a / omega^2, a the drones' largest acceleration), where
+    that is faster. Both stay within every bound."""
+    doc = planned("square_with_single_drone", "4", "default", 0).document
+    limits = timing.ObjectLimits(**doc["request"]["timing"])
+    periods = timing.swing_periods(doc)
+    short = copy.deepcopy(doc)
+    short["waypoints"] = [copy.deepcopy(doc["waypoints"][0]), copy.deepcopy(doc["waypoints"][0])]
+    for j in range(len(doc["drones"])):  # the drones and the load moved 2 cm to the right
+        short["waypoints"][1]["drone_positions"][j][0] += 0.02
+    short["waypoints"][1]["object_pose"][0] += 0.02
+    T, V, A = timing.run_profile(short, 0, 1, limits, periods[0])
+    shaped = timing.shaped(*timing.segment_profile(timing.segment_bounds(
+        short["waypoints"][0], short["waypoints"][1], doc["drones"], doc["object"]["com"], limits,
+        doc["object"]["mass"])), periods[0])
+    assert T < shaped[0] and shaped[0] >= 2 * periods[0]
+    omega = 2 * math.pi / periods[0]
+    assert 2 * (0.02 * A) / omega ** 2 <= timing.SWING_TOL * (1 + 1e-9)
+    long_run = timing.run_profiles(doc, limits, planned=True)[0]  # the carry itself: shaped
+    assert long_run[2][1] / long_run[2][2] == pytest.approx(periods[0])

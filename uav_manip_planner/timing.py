@@ -32,7 +32,9 @@ starts in the air its profile is ``shaped`` to the load's slowest swing
 period (swing.py), its acceleration and deceleration each lasting one
 period, which leaves no swing after either (rest-to-rest profiles of one
 short segment after another pump a swing up, and a carry accelerated to its
-cruise in less than a period swings through the whole carry).
+cruise in less than a period swings through the whole carry); a move so
+short that accelerating it gently enough to swing the load at most
+SWING_TOL is faster than two periods takes that gentle profile instead.
 
 ``run_profiles`` and ``phase`` are the same runs and trapezoids for the
 planner (times) and for the flight check (reference trajectory between
@@ -56,6 +58,9 @@ DEFAULT_DRONE_MAX_ACCELERATION = 1.0
 THROUGH_TOLERANCE = 0.25
 """Consecutive moves of every mover that differ by at most this fraction of the larger one, and swing
 periods that differ by at most this fraction, are flown through without stopping (``flies_through``)."""
+SWING_TOL = 0.01
+"""m: a run in the air may instead of its swing-shaped profile take one so gentle that the load's
+swing, at most 2 a / omega^2 for the drones' largest acceleration a, stays within this (short moves)."""
 THRUST_RESERVE_FLOOR = 0.02
 """The least share of a drone's max_thrust counted as its reserve for accelerating (a plan at its
 thrust limit still moves, slowly)."""
@@ -257,7 +262,17 @@ def run_profile(doc: dict, first: int, last: int, limits: ObjectLimits, period: 
     bounds = [(d * m, v, a) for k in range(first, last)
               for d, v, a in segment_bounds(wps[k], wps[k + 1], doc["drones"], doc["object"]["com"], limits,
                                             float(doc["object"]["mass"]))]
-    return shaped(*segment_profile(bounds), period)
+    free = shaped(*segment_profile(bounds), period)
+    if period is None or period <= 0.0:
+        return free
+    # a move so short that accelerating it gently swings the load less than SWING_TOL may be faster
+    reach = max(float(np.linalg.norm(np.subtract(wps[k + 1]["drone_positions"][j], wps[k]["drone_positions"][j])))
+                for k in range(first, last) for j in range(len(doc["drones"]))) * m
+    if reach <= _MIN_DISTANCE:
+        return free
+    w = 2.0 * math.pi / period
+    gentle = segment_profile(bounds + [(reach, math.inf, 0.5 * SWING_TOL * w * w)])
+    return gentle if gentle[0] < free[0] else free
 
 
 def run_profiles(doc: dict, limits: ObjectLimits, planned: bool = False
