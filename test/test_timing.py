@@ -188,8 +188,9 @@ def test_a_heavy_load_accelerates_within_the_thrust_its_drones_have_left(monkeyp
         for k in range(a, b):
             com = [timing.com_of(w["object_pose"], doc["object"]["com"]) for w in (wps[k], wps[k + 1])]
             d_com = float(np.linalg.norm(com[1] - com[0]))
+            drone_d = np.linalg.norm(np.subtract(wps[k + 1]["drone_positions"], wps[k]["drone_positions"]), axis=1)
             for d, _, reserve in timing.thrust_reserve_bounds(wps[k], wps[k + 1], doc["drones"], d_com,
-                                                              doc["object"]["mass"]):
+                                                              doc["object"]["mass"], drone_d):
                 assert d * m * A <= reserve * (1 + 1e-9)
     assert flight.fly(doc).success
     monkeypatch.setattr(timing, "thrust_reserve_bounds", lambda *args: [])

@@ -314,8 +314,7 @@ def _controller_inputs(doc: dict, ref: Dict[str, np.ndarray], dt: float) -> Dict
     velocity of its attachment point; which cables the plan strains at each waypoint."""
     drones = doc["drones"]
     n_d = len(drones)
-    strained = np.array([[any(c["type"] == "attachment" and c["drone"] == j and c["mode"] == "strained"
-                              for c in w["contacts"]) for j in range(n_d)] for w in doc["waypoints"]],
+    strained = np.array([timing.strained_drones(w, n_d) for w in doc["waypoints"]],
                         bool).reshape(len(doc["waypoints"]), n_d)
     q = ref["object_pose"]
     c, s = np.cos(q[:, 2]), np.sin(q[:, 2])

@@ -33,17 +33,14 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
+from .se2 import rotation
+
 
 #: Cables closer than this to constraining a motion (a singular value of the constraint Jacobian
 #: below this share of the largest: cables within about 3 degrees of parallel or of meeting in one
 #: point) leave it free: the drones that hold them are not fixed points but give under a tracking
 #: controller, and such a near-mechanism swings as the mechanism it nearly is.
 RIGID_TOL = 0.05
-
-
-def _rot(th: float) -> np.ndarray:
-    c, s = math.cos(th), math.sin(th)
-    return np.array([[c, -s], [s, c]])
 
 
 def _turned(th: float) -> np.ndarray:
@@ -66,7 +63,7 @@ def period(mass: float, inertia: float, com_body, gravity: float, pose,
     com_body = np.asarray(com_body, float)
     if not cables or mass <= 0:
         return None
-    R, dR = _rot(q0[2]), _turned(q0[2])
+    R, dR = rotation(q0[2]), _turned(q0[2])
     c = R @ com_body
     grad_u = np.array([0.0, mass * gravity, mass * gravity * (dR @ com_body)[1]])
     hess_u = np.zeros((3, 3))

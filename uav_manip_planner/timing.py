@@ -135,39 +135,40 @@ def profile(tau: np.ndarray, T: float, V: float, A: float) -> Tuple[np.ndarray, 
 
 def segment_bounds(w0: dict, w1: dict, drones: Sequence[dict], com_body, limits: ObjectLimits,
                    object_mass: float = 0.0):
-    """The (distance, speed, acceleration) bounds of the motion from waypoint w0 to w1; with the
-    object's mass, also each drone's thrust reserve (``thrust_reserve_bounds``)."""
-    out = []
-    p0, p1 = np.asarray(w0["drone_positions"], float), np.asarray(w1["drone_positions"], float)
-    for j, d in enumerate(drones):
-        out.append((float(np.linalg.norm(p1[j] - p0[j])), drone_max_speed(d), drone_max_acceleration(d)))
-    q0, q1 = w0["object_pose"], w1["object_pose"]
-    d_com = float(np.linalg.norm(com_of(q1, com_body) - com_of(q0, com_body)))
+    """The (distance, speed, acceleration) bounds of the motion from waypoint w0 to w1 (each drone's,
+    then the centre of mass's and the turn's, of ``_moves``); with the object's mass, also each
+    drone's thrust reserve (``thrust_reserve_bounds``)."""
+    *drone_d, d_com, turn = [float(np.linalg.norm(m)) for m in _moves(w0, w1, com_body)]
+    out = [(d, drone_max_speed(dr), drone_max_acceleration(dr)) for d, dr in zip(drone_d, drones)]
     out.append((d_com, limits.max_speed, limits.max_acceleration))
-    out.append((abs(angle_step(q0[2], q1[2])), limits.max_turn_rate, limits.max_angular_acceleration))
+    out.append((turn, limits.max_turn_rate, limits.max_angular_acceleration))
     if object_mass > 0.0:
-        out += thrust_reserve_bounds(w0, w1, drones, d_com, object_mass)
+        out += thrust_reserve_bounds(w0, w1, drones, d_com, object_mass, drone_d)
     return out
 
 
-def thrust_reserve_bounds(w0: dict, w1: dict, drones: Sequence[dict], d_com: float, object_mass: float):
+def strained_drones(w: dict, n_drones: int) -> List[bool]:
+    """Whether the waypoint strains each drone's cable (a plan document's contacts)."""
+    return [any(c.get("type") == "attachment" and c.get("drone") == j and c.get("mode") == "strained"
+                for c in w.get("contacts", [])) for j in range(n_drones)]
+
+
+def thrust_reserve_bounds(w0: dict, w1: dict, drones: Sequence[dict], d_com: float, object_mass: float,
+                          drone_d: Sequence[float]):
     """The accelerations the drones' thrust leaves room for: drone j's thrust at the segment's two
     waypoints is at most |T_j| of its max_thrust, so it can add at most max_thrust - |T_j| (at least
-    THRUST_RESERVE_FLOOR of max_thrust) to accelerate itself and, where its cable is strained, an
-    equal share of the object (as the flight check's feed-forward does): (m_o / n d_com + m_j d_j)
-    s'' within that, as a bound (m_o / n d_com + m_j d_j, inf, reserve)."""
+    THRUST_RESERVE_FLOOR of max_thrust) to accelerate itself (moving drone_d[j]) and, where its cable
+    is strained, an equal share of the object (as the flight check's feed-forward does):
+    (m_o / n d_com + m_j d_j) s'' within that, as a bound (m_o / n d_com + m_j d_j, inf, reserve)."""
     out = []
-    p0, p1 = np.asarray(w0["drone_positions"], float), np.asarray(w1["drone_positions"], float)
-    strained = [any(c.get("type") == "attachment" and c.get("drone") == j and c.get("mode") == "strained"
-                    for c in w0.get("contacts", [])) for j in range(len(drones))]
+    strained = strained_drones(w0, len(drones))
     n = max(1, sum(strained))
     for j, d in enumerate(drones):
         if "max_thrust" not in d or "mass" not in d:
             continue
         used = max(float(np.linalg.norm(w["thrusts"][j])) for w in (w0, w1))
         reserve = max(float(d["max_thrust"]) - used, THRUST_RESERVE_FLOOR * float(d["max_thrust"]))
-        mass_distance = (object_mass / n * d_com if strained[j] else 0.0) + \
-            float(d["mass"]) * float(np.linalg.norm(p1[j] - p0[j]))
+        mass_distance = (object_mass / n * d_com if strained[j] else 0.0) + float(d["mass"]) * drone_d[j]
         out.append((mass_distance, math.inf, reserve))
     return out
 
@@ -258,16 +259,15 @@ def run_profile(doc: dict, first: int, last: int, limits: ObjectLimits, period: 
     1 at an even pace in segments (s = (k - first) / (last - first) at waypoint k): every segment's
     bounds with its distances counted as if each of the run's segments were as long
     (segment_profile), ``shaped`` for the swing period of the run's first waypoint."""
-    wps, m = doc["waypoints"], last - first
-    bounds = [(d * m, v, a) for k in range(first, last)
-              for d, v, a in segment_bounds(wps[k], wps[k + 1], doc["drones"], doc["object"]["com"], limits,
-                                            float(doc["object"]["mass"]))]
+    wps, m, n_d = doc["waypoints"], last - first, len(doc["drones"])
+    per_segment = [segment_bounds(wps[k], wps[k + 1], doc["drones"], doc["object"]["com"], limits,
+                                  float(doc["object"]["mass"])) for k in range(first, last)]
+    bounds = [(d * m, v, a) for seg in per_segment for d, v, a in seg]
     free = shaped(*segment_profile(bounds), period)
     if period is None or period <= 0.0:
         return free
     # a move so short that accelerating it gently swings the load less than SWING_TOL may be faster
-    reach = max(float(np.linalg.norm(np.subtract(wps[k + 1]["drone_positions"][j], wps[k]["drone_positions"][j])))
-                for k in range(first, last) for j in range(len(doc["drones"]))) * m
+    reach = max(d for seg in per_segment for d, _, _ in seg[:n_d]) * m  # the drones' largest move
     if reach <= _MIN_DISTANCE:
         return free
     w = 2.0 * math.pi / period
