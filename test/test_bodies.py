@@ -93,8 +93,8 @@ def test_a_cable_through_the_environment_is_refused():
 
 def test_a_loose_cable_through_the_environment_is_refused_and_avoided():
     """A loose cable is taken straight: a drone hovering above a shelf over its hook would need its
-    cable through the shelf. The planner does not keep a loose drone there, nor hover it there, and
-    the checker refuses a plan that does."""
+    cable through the shelf. The planner does not keep a loose drone there, nor hover it there (it
+    hovers beside the shelf), and the checker refuses a plan that does."""
     sc = load_scenario("square_on_surface", "1")
     shelf = type(sc.environment[0])(name="shelf", friction=0.5,
                                     vertices=np.array([[-0.6, 1.3], [0.2, 1.3], [0.2, 1.4], [-0.6, 1.4]]))
@@ -110,8 +110,13 @@ def test_a_loose_cable_through_the_environment_is_refused_and_avoided():
     lam = m.solve_forces(st, modes)
     ds = m.drones(st, modes, lam, previous=above)
     assert not np.allclose(ds.positions[0], above[0])  # not kept above the shelf
-    # straight up, the slack place, is under the shelf's cable shadow too: no free place, refused
-    assert not ds.valid and ds.reason == "drone_0: its cable passes through the environment"
+    # straight up, the slack place, is under the shelf's cable shadow too: the drone hovers beside
+    # the shelf instead (the fan of directions), its disc and its cable clear
+    assert ds.valid, ds.reason
+    p0 = ds.positions[0]
+    assert p0[0] > 0.2 + m.bodies.radii[0] and m.bodies.drone_clear(0, p0, st.q)
+    assert not m.bodies.cable_in_environment(attach[0], p0)
+    assert np.isclose(np.linalg.norm(p0 - attach[0]), mc.SLACK_FRACTION * sc.drones[0].cable_length)
     moved = copy.deepcopy(sc)
     moved.environment[-1].vertices[:, 0] -= 0.5  # the shelf off to the side: up is free again
     mm = mc.Mechanics(moved)
@@ -236,3 +241,52 @@ def test_many_drones_are_checked_all_pairs_at_once_with_the_same_answers(monkeyp
         monkeypatch.setattr(bodies, "_FEW", 8)
         for f, s in zip(fast, slow):
             assert (f is None) == (s is None) and (f is None or (f[:2] == s[:2] and f[2] == pytest.approx(s[2])))
+
+
+LEANING = textwrap.dedent("""
+    name: leaning
+    environment:
+      shapes:
+        - {name: floor, friction: 0.6, vertices: [[-1.5, -0.5], [5.0, -0.5], [5.0, 0.0], [-1.5, 0.0]]}
+        - {name: wall, friction: 0.4, vertices: [[3.0, 0.0], [3.4, 0.0], [3.4, 3.5], [3.0, 3.5]]}
+    object:
+      name: tall_box
+      mass: 1.0
+      friction: 1.0
+      polygons: [[[-0.2, -0.5], [0.2, -0.5], [0.2, 0.5], [-0.2, 0.5]]]
+    drones:
+      - {name: d0, model: standard, attachment: [-0.2, 0.5]}
+      - {name: d1, model: standard, attachment: [0.2, 0.5]}
+    bounds: {x: [-1.0, 3.0], y: [0.0, 3.0]}
+    variants:
+      stand-up: {start: [2.6407, 0.5383, -0.35], goal: [1.5, 0.5, 0.0]}
+    """)
+
+
+def test_a_hook_on_the_corner_that_touches_a_wall_has_a_cable_clear_of_it(tmp_path):
+    """A tall box leaning on a wall, d1's hook on the corner that touches it (inside the wall by a
+    few hundredths of a millimetre, as a contact may be): a cable leaving the wall from there is
+    clear of it, one going into the wall is not; the loose drone finds room in the fan of
+    directions (up and the face's normal point into the wall); the start is held and the plan
+    checks valid, and the checker applies the same rule."""
+    path = tmp_path / "leaning.yaml"
+    path.write_text(LEANING)
+    sc = load_scenario(str(path), "stand-up")
+    m = mc.Mechanics(sc)
+    st = m.state(sc.start)
+    attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
+    wall = m.bodies.env.planes[1]
+    assert 0.0 < bodies.point_depth(wall, attach[1]) < sc.max_penetration
+    assert not m.bodies.cable_in_environment(attach[1], attach[1] + [-0.3, 0.8])  # away from the wall
+    assert m.bodies.cable_in_environment(attach[1], attach[1] + [0.3, 0.8])  # into it
+    modes = ("fixed", "fixed", "strained", "loose")
+    ds = m.drones(st, modes, m.solve_forces(st, modes))
+    assert ds.valid, ds.reason
+    assert ds.positions[1][0] < 3.0 - m.bodies.radii[1]  # beside the wall, not in it
+    r = api.plan(sc, "stand-up", seed=0, time_limit=30)
+    assert r.success and check_plan(r.document) == []
+    doc = copy.deepcopy(r.document)
+    w = doc["waypoints"][0]
+    a = next(np.asarray(c["point"]) for c in w["contacts"] if c["type"] == "attachment" and c["drone"] == 1)
+    w["drone_positions"][1] = list(a + [0.25, 0.9])  # d1 put over the wall: its cable through it
+    assert any("d1's cable passes through wall" in e for e in check_plan(doc))

@@ -109,7 +109,10 @@ def test_a_goal_against_a_wall_the_drones_cannot_hang_at_is_kept_for_the_poses_b
     path = str(Path(__file__).parent / "data" / "tee_corner_bar.yaml")
     sc = api.load_scenario(path, "slide-into-corner")
     mech = Mechanics(sc)
-    assert "inside the environment" in feasibility.pose_problem(mech, sc.goal)
+    assert "not in static equilibrium" in feasibility.pose_problem(mech, sc.goal)
+    modes = ("fixed",) * len(mech.state(sc.goal).env) + ("strained", "strained")
+    st = mech.state(sc.goal)
+    assert "inside the environment" in mech.drones(st, modes, mech.solve_forces(st, modes)).reason
     beside = [q for q in feasibility.goal_candidates(mech, sc.goal, 0.2, 1.0)
               if abs(q[2] - sc.goal[2]) < 1e-12 and abs(q[1] - sc.goal[1]) < 1e-9 and q[0] < sc.goal[0]]
     assert any(feasibility.pose_problem(mech, q) is None for q in beside)
@@ -135,7 +138,8 @@ def test_drones_under_a_shelf_both_lean_their_cables_out_from_under_it():
     """A box resting under an overhang (test/data/overhang_corridor.yaml, its middle): straight up
     neither drone has room, and leaning one cable alone leaves the other under the shelf. Both
     leaned at once, the box is held: the forces balance it (3.20), both drones and both cables are
-    clear of the shelf, and the request is not refused (it was, with one cable leaned at most)."""
+    clear of the shelf, and the request is not refused (it was, with one cable leaned at most). The
+    two taut cables that drag it are valid only leaned."""
     from pathlib import Path
     from uav_manip_planner import api
     path = str(Path(__file__).parent / "data" / "overhang_corridor.yaml")
@@ -144,7 +148,11 @@ def test_drones_under_a_shelf_both_lean_their_cables_out_from_under_it():
     st = mech.state(sc.goal)
     ds = _held_clear(mech, st)
     assert all(abs(p[0] - 3.0) > 0.6 for p in ds.positions)  # outside the shelf (x 2.4 to 3.6)
-    assert Mechanics(sc).static_hold(st) is None  # without leaning: nothing holds it
+    taut = ("fixed", "fixed", "strained", "strained")  # the cables that drag it
+    assert not Mechanics(sc).hold_forces(st, taut)[1].valid  # without leaning: the drones under the shelf
+    lam, ds = mech.hold_forces(st, taut)
+    assert ds.valid and np.linalg.norm(st.G @ lam + st.F_e) < 1e-6
+    assert all(abs(p[0] - 3.0) > 0.6 for p in ds.positions)
     api.check_request(sc, sc.start, sc.goal, sc.goal_radius, mech, api.planner_options("default"))
 
 
@@ -152,7 +160,8 @@ def test_a_box_near_the_shelfs_end_is_held_by_cables_leaned_beyond_half_a_radian
     """The box resting under the overhang near its right end (x = 3.3; the shelf spans 2.4 to 3.6):
     the right drone's cable must pass under the shelf's corner, further off its least-norm direction
     than 0.5 rad. With the leaning's wider angles it is held, forces balanced (3.20), both drones and
-    cables clear of the shelf; with angles up to 0.5 rad nothing holds it."""
+    cables clear of the shelf; with angles up to 0.5 rad the two taut cables that drag it find no
+    valid drones (loose drones hover beside the box, mechanics.SLACK_FAN)."""
     from pathlib import Path
     from uav_manip_planner import api, mechanics
     sc = api.load_scenario(str(Path(__file__).parent / "data" / "overhang_corridor.yaml"), "drag-through")
@@ -160,9 +169,11 @@ def test_a_box_near_the_shelfs_end_is_held_by_cables_leaned_beyond_half_a_radian
     mech = Mechanics(sc, lean_cables=True)
     assert max(abs(a) for a in mechanics.LEAN_ANGLES) > 0.5
     _held_clear(mech, mech.state(q))
+    taut = ("fixed", "fixed", "strained", "strained")  # the cables that drag it
+    assert mech.hold_forces(mech.state(q), taut)[1].valid
     monkeypatch.setattr(mechanics, "LEAN_ANGLES", tuple(a for a in mechanics.LEAN_ANGLES if abs(a) <= 0.5))
     narrow = Mechanics(sc, lean_cables=True)
-    assert narrow.static_hold(narrow.state(q)) is None
+    assert not narrow.hold_forces(narrow.state(q), taut)[1].valid
 
 
 def test_a_drone_with_no_room_where_its_cable_points_leans_its_cable():
@@ -176,7 +187,7 @@ def test_a_drone_with_no_room_where_its_cable_points_leans_its_cable():
     from uav_manip_planner.check import check_plan
     path = str(Path(__file__).parent / "data" / "tee_corner_bar.yaml")
     sc = api.load_scenario(path, "pull-out-of-corner")
-    assert "inside the environment" in feasibility.pose_problem(Mechanics(sc), sc.start)
+    assert "not in static equilibrium" in feasibility.pose_problem(Mechanics(sc), sc.start)
     mech = Mechanics(sc, lean_cables=True)
     st = mech.state(sc.start)
     modes, lam, ds = mech.static_hold(st)
@@ -185,7 +196,40 @@ def test_a_drone_with_no_room_where_its_cable_points_leans_its_cable():
     up = ds.cable_forces[1] / np.linalg.norm(ds.cable_forces[1])
     assert up[0] < -0.05  # leaned away from the wall (the least-norm cable leans into it)
     assert api.planner_options("default").lean_cables and not api.planner_options("report").lean_cables
-    with pytest.raises(ValueError, match="inside the environment"):
+    with pytest.raises(ValueError, match="not in static equilibrium"):
         api.plan(path, "pull-out-of-corner", seed=0, options=api.planner_options("default", lean_cables=False))
     r = api.plan(path, "pull-out-of-corner", seed=0, time_limit=20)
     assert r.success and check_plan(r.document) == []
+
+
+def test_a_pose_where_no_drone_has_room_says_what_to_change(tmp_path):
+    """A box parked in a closed cell (walls touching both sides, a ceiling 0.15 m over it): the floor
+    holds it, but no drone fits anywhere its cable reaches, loose or taut. The goal is refused
+    with the drone that had no room and what to change."""
+    import textwrap
+    path = tmp_path / "cell.yaml"
+    path.write_text(textwrap.dedent("""
+        name: cell
+        environment:
+          shapes:
+            - {name: floor, friction: 0.5, vertices: [[-2, -0.5], [6, -0.5], [6, 0], [-2, 0]]}
+            - {name: left_wall, friction: 0.5, vertices: [[2.0, 0], [2.7, 0], [2.7, 0.55], [2.0, 0.55]]}
+            - {name: right_wall, friction: 0.5, vertices: [[3.3, 0], [4.0, 0], [4.0, 0.55], [3.3, 0.55]]}
+            - {name: ceiling, friction: 0.5, vertices: [[1.0, 0.55], [5.0, 0.55], [5.0, 2.5], [1.0, 2.5]]}
+        object:
+          name: box
+          mass: 0.5
+          friction: 1.0
+          polygons: [[[-0.3, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]]]
+        drones:
+          - {name: d0, model: standard, attachment: [-0.3, 0.2]}
+          - {name: d1, model: standard, attachment: [0.3, 0.2]}
+        bounds: {x: [-1.0, 5.0], y: [0.0, 3.0]}
+        variants:
+          park: {start: [0.0, 0.2, 0.0], goal: [3.0, 0.2, 0.0]}
+        """))
+    with pytest.raises(ValueError) as e:
+        api.plan(str(path), "park", seed=0, time_limit=10)
+    msg = str(e.value)
+    assert "variants.park.goal" in msg and "not in static equilibrium" in msg, msg
+    assert "no drone had room where its cable must pull from: a hook elsewhere on the object" in msg, msg

@@ -71,6 +71,14 @@ BAD = [
      "does not point into the object at its attachment [0.0, 0.5] (it must: the cable pulls away from it); "
      "did you mean [0.0, -1.0]?"),
     ("unknown mode", '"1": {start', '"1": {env_modes: [hover], start', "env_modes", "'hover'"),
+    ("non-convex shape", "[[-1, -1], [5, -1], [5, 0], [-1, 0]]", "[[-1, -1], [5, -1], [5, 0], [2, -0.5], [-1, 0]]",
+     "shapes[0].vertices", "a non-convex environment shape is several convex shapes"),
+    ("key given twice", "  mass: 1.0\n", "  mass: 1.0\n  mass: 2.0\n", "mass",
+     "given twice in one mapping (first at line"),
+    ("no variants", 'variants:\n  "1": {start: [0.5, 0.5, 0.0], goal: [2.0, 0.5, 0.0]}', "variants: {}",
+     "variants", "the file has no variants"),
+    ("goal out of bounds", "goal: [2.0, 0.5, 0.0]", "goal: [9.0, 0.5, 0.0]", "variants.1.goal",
+     "outside the bounds (x in [-1.0, 5.0], y in [0.0, 3.0])"),
 ]
 
 

@@ -105,6 +105,12 @@ class ShapeIndex:
         return False
 
 
+def point_depth(h: HalfPlanes, p) -> float:
+    """How deep world point p is inside the convex polygon (its nearest face), 0 outside."""
+    x, y = float(p[0]), float(p[1])
+    return max(0.0, min(a * x + b * y - c for a, b, c in h.planes))
+
+
 def segment_inside(h: HalfPlanes, a, b, clearance: float = CABLE_CLEARANCE) -> bool:
     """Whether the segment a-b runs through the polygon shrunk by ``clearance`` (Cyrus-Beck clipping
     against its inward half-planes): more than touching it."""
@@ -249,6 +255,7 @@ class Bodies:
         self.env = shape_index([s.vertices for s in scenario.environment])
         self.env_names = [s.name for s in scenario.environment]
         self.obj = shape_index(scenario.obj.polygons)  # body frame
+        self.max_penetration = scenario.max_penetration
 
     def drone_clear(self, j: int, p, q) -> bool:
         """Drone j's disc at world point p is clear of the environment and of the object at pose q."""
@@ -261,9 +268,16 @@ class Bodies:
         return not self.obj.contains(c * dx + s * dy, -s * dx + c * dy, r)
 
     def cable_in_environment(self, a, p) -> bool:
-        """A cable from attachment a to drone p (world), straight, runs through an environment shape."""
+        """A cable from attachment a to drone p (world), straight, runs through an environment shape:
+        deeper into it than the attachment itself is (an attachment at a corner of the object that
+        touches a shape is inside it by up to max_penetration, as the object is; a cable leaving
+        the shape from there is clear of it)."""
         box = (min(a[0], p[0]), min(a[1], p[1]), max(a[0], p[0]), max(a[1], p[1]))
-        return any(segment_inside(h, a, p) for h in self.env.near(*box))
+        for h in self.env.near(*box):
+            if segment_inside(h, a, p) and \
+                    segment_inside(h, a, p, CABLE_CLEARANCE + min(self.max_penetration, point_depth(h, a))):
+                return True
+        return False
 
     def cable_in_object(self, q, a, p) -> bool:
         """A cable from attachment a to drone p (world), straight, runs through the object at pose q."""

@@ -206,10 +206,12 @@ def _cross(a0, a1, b0, b1) -> bool:
 
 
 def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names: list, polys: List[_Convex],
-                  boxes: _Boxes) -> List[str]:
+                  boxes: _Boxes, max_pen: float) -> List[str]:
     """The drone bodies at one waypoint: discs clear of the environment (``boxes``: the shapes'
     bounding boxes), the object (``polys``: its polygons at the waypoint) and each other; taut cables
-    not crossing, and no cable, taut or loose (taken straight), passing through anything."""
+    not crossing, and no cable, taut or loose (taken straight), passing through anything (an
+    environment shape: deeper than its attachment is in it, at most ``max_pen``, where the object's
+    corner touches it)."""
     errs = []
     pos = np.asarray(w["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
@@ -232,7 +234,8 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
             if i < j and strained and other and _cross(a, pos[j], b, pos[i]):
                 errs.append(f"{tag}: the cables of {drones[i]['name']} and {name} cross")
         for i in boxes.near((a, pos[j])):  # a loose cable taken straight too (it cannot wrap around)
-            if _segment_depth(a, pos[j], env[i]) > GEOM_TOL:
+            # no deeper than its attachment is, as far as the object may be (a corner touching the shape)
+            if _segment_depth(a, pos[j], env[i]) > GEOM_TOL + min(max_pen, max(0.0, -_disc_distance(a, env[i]))):
                 errs.append(f"{tag}: {name}'s cable passes through {env_names[i]}")
         if any(_segment_depth(a, pos[j], p) > GEOM_TOL for p in polys):
             errs.append(f"{tag}: {name}'s cable passes through the object")
@@ -466,7 +469,7 @@ def check_plan(doc: dict) -> List[str]:
                     errs.append(f"{tag}: {dr['name']} thrust {tn:.3f} N above {dr['max_thrust']}")
                 if tn > 0 and math.acos(max(-1, min(1, T[1] / tn))) > dr["max_tilt"] + 1e-9:
                     errs.append(f"{tag}: {dr['name']} tilt above {dr['max_tilt']} rad")
-        errs += _check_bodies(tag, w, drones, convex_env, env_names, [_Convex(p) for p in polys], boxes)
+        errs += _check_bodies(tag, w, drones, convex_env, env_names, [_Convex(p) for p in polys], boxes, max_pen)
         if k + 1 < len(wps):
             errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones)
             q1 = np.asarray(wps[k + 1]["object_pose"], float)

@@ -71,7 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="planner option set: default (with the report's chapter 6), report (as written) or "
                         "quasidynamic")
     p.add_argument("--time-limit", type=_number(0.0, 1e6, "seconds"), default=300.0,
-                   help="wall-clock limit in s (default 300)")
+                   help="wall-clock limit in s of the plan: the checks, the search and the plan's "
+                        "documents (default 300); writing the files comes after it (a picture of a "
+                        "tree of 8000 nodes about 2 s)")
     p.add_argument("--goal-radius", type=_number(0.0, MAX_GOAL_RADIUS, "a goal radius"), default=None,
                    help="goal radius (default: the scenario's)")
     p.add_argument("--qp-backend", default=None,

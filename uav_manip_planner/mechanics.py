@@ -51,6 +51,10 @@ from .se2 import rotation
 FORCE_MARGIN = 1e-3
 VELOCITY_MARGIN = 1e-3
 SLACK_FRACTION = 0.9
+SLACK_FAN = math.radians(30.0)
+"""rad: the spacing of the directions a loose drone tries when up, its face's normal and halfway
+between them are not free (mechanics.Mechanics._slack_position)."""
+_SLACK_FAN_ANGLES = [s * k * SLACK_FAN for k in range(1, int(round(math.pi / 2 / SLACK_FAN)) + 1) for s in (1, -1)]
 
 Modes = Tuple[str, ...]
 MEMO_SIZE = 8192
@@ -710,19 +714,31 @@ class Mechanics:
         """Why the drone placement that came closest to valid in the last :meth:`watching_refusals`
         block was refused: the least excess over a thrust or tilt limit (relative: 0.1 is 10% too
         much), the worst drone of each placement; a drone inside something or a body or cable clash
-        only where no placement broke just a limit. None when none was refused."""
-        return None if self._refusal is None else self._refusal[1]
+        only where no placement broke just a limit, with what to change. None when none was refused."""
+        if self._refusal is None:
+            return None
+        excess, reason = self._refusal
+        if excess == math.inf:  # no drone limit came close: the drones had no room
+            reason += (" (no drone had room where its cable must pull from: a hook elsewhere on the object, "
+                       "or a pose with room beside or above the hooks)")
+        return reason
 
     def _slack_position(self, j: int, attach: np.ndarray, outward: np.ndarray, cable_length: float, q,
                         positions: np.ndarray, placed: Sequence[int]) -> np.ndarray:
         """Where loose drone j without a usable previous position hovers: SLACK_FRACTION of its cable
         length from the attachment point, straight above it, or where that is not free, halfway
-        between up and the face's outward normal, or along that normal (the first free one, clear
-        of the drones already ``placed``; straight above when none is)."""
+        between up and the face's outward normal, or along that normal, or else the first free one
+        of a fan of directions SLACK_FAN apart either side of up down to horizontal (an attachment
+        in a corner, against a wall: the first free one, clear of the drones already ``placed``;
+        straight above when none is)."""
         up = np.array([0.0, 1.0])
         half = up + outward
         for u in (up, half / max(1e-12, math.hypot(half[0], half[1])), outward):
             p = attach + SLACK_FRACTION * cable_length * u
+            if self._position_free(j, p, q, positions, placed, attach):
+                return p
+        for a in _SLACK_FAN_ANGLES:
+            p = attach + SLACK_FRACTION * cable_length * np.array([-math.sin(a), math.cos(a)])
             if self._position_free(j, p, q, positions, placed, attach):
                 return p
         return attach + SLACK_FRACTION * cable_length * up
@@ -733,14 +749,14 @@ class Mechanics:
         (bodies.Bodies.drone_clear), and of the drones already ``placed`` at ``positions``; with
         ``attach`` (world), its cable from there runs clear of both too (a loose cable, taken
         straight as bodies.Bodies.placement_problem does)."""
+        radii = self.bodies.radii  # the other drones first: the cheapest test
+        if not all(math.hypot(p[0] - positions[i][0], p[1] - positions[i][1]) >= radii[i] + radii[j]
+                   for i in placed):
+            return False
         if not self.bodies.drone_clear(j, p, q):
             return False
-        if attach is not None and (self.bodies.cable_in_environment(attach, p) or
-                                   self.bodies.cable_in_object(q, attach, p)):
-            return False
-        radii = self.bodies.radii
-        return all(math.hypot(p[0] - positions[i][0], p[1] - positions[i][1]) >= radii[i] + radii[j]
-                   for i in placed)
+        return attach is None or not (self.bodies.cable_in_environment(attach, p) or
+                                      self.bodies.cable_in_object(q, attach, p))
 
     def _limit_violation(self, j: int, d, pos, thrust, q) -> Tuple[Optional[str], bool, float]:
         """(why drone j at pos with the thrust breaks a limit of section 3.2.3 or is not clear, or None;

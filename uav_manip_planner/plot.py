@@ -37,11 +37,10 @@ def plot_plan(doc: dict, tree: Optional[dict], path: str, max_states: int = 8) -
         ax.text(c[0], min(v[:, 1].max() - 0.12, c[1] + 0.3), f"{shape['name']}\nmu={shape['friction']:g}",
                 ha="center", va="top", fontsize=7)
     if tree:
+        from matplotlib.collections import LineCollection
         poses = {n["id"]: n["pose"] for n in tree["nodes"]}
-        for n in tree["nodes"]:
-            if n["parent"] is not None:
-                a, b = poses[n["parent"]], n["pose"]
-                ax.plot([a[0], b[0]], [a[1], b[1]], color="0.6", lw=0.5, zorder=1)
+        edges = [(poses[n["parent"]][:2], n["pose"][:2]) for n in tree["nodes"] if n["parent"] is not None]
+        ax.add_collection(LineCollection(edges, colors="0.6", linewidths=0.5, zorder=1))  # one artist, any size
         pts = np.array([n["pose"][:2] for n in tree["nodes"]])
         ax.scatter(pts[:, 0], pts[:, 1], s=2, color="0.45", zorder=2)
     req = doc["request"]

@@ -314,6 +314,20 @@ class _LimitedLoader(yaml.SafeLoader):
         finally:
             self._depth -= 1
 
+    def construct_mapping(self, node, deep=False):  # noqa: D102 - a key given twice is an error
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if isinstance(key_node, yaml.ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge":
+                    key = (key_node.tag, key_node.value)
+                    if key in seen:
+                        raise ScenarioError(
+                            f"{_where(self._path, key_node.start_mark)}: {_show(key_node.value, 40)!s}: given "
+                            f"twice in one mapping (first at line {seen[key].line + 1}); YAML would keep the "
+                            f"last silently, so each field must appear once")
+                    seen[key] = key_node.start_mark
+        return super().construct_mapping(node, deep)
+
     def construct_yaml_int(self, node):  # noqa: D102
         digits = node.value.replace("_", "").lstrip("+-")
         if len(digits) > 40 or abs(super().construct_yaml_int(node)) >= MAX_INT_MAGNITUDE:
@@ -486,13 +500,21 @@ def _polygon(value, path: str, fieldname: str) -> np.ndarray:
     if len(reflex):
         i = int(index[(reflex[0] + 1) % len(pts)])
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon is not convex (it turns back at "
-                            f"vertex {i}, {pts[(reflex[0] + 1) % len(pts)].tolist()}; a non-convex object is "
-                            f"several convex polygons)")
+                            f"vertex {i}, {pts[(reflex[0] + 1) % len(pts)].tolist()}; {_NON_CONVEX_HINT[_is_shape(fieldname)]})")
     turning = float(np.sum(np.arctan2(cross, np.sum(e * nxt, axis=1))))
     if turning > 2 * math.pi + 1e-6:
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: polygon crosses itself (its edges wind "
                             f"{turning / (2 * math.pi):.0f} times around; a convex polygon winds once)")
     return pts
+
+
+_NON_CONVEX_HINT = {False: "a non-convex object is several convex polygons",
+                    True: "a non-convex environment shape is several convex shapes"}
+
+
+def _is_shape(fieldname: str) -> bool:
+    """Whether a polygon's field is an environment shape's (not one of the object's polygons)."""
+    return "polygons" not in fieldname
 
 
 def polygon_centroid_area(poly: np.ndarray) -> Tuple[np.ndarray, float]:
@@ -687,6 +709,9 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         bounds[axis] = (float(lo_hi[0]), float(lo_hi[1]))
 
     variants = _get(data, "variants", dict, path)
+    if not variants:
+        raise ScenarioError(f"{path}: variants: {{}}: the file has no variants (each is a start and a goal: "
+                            f"docs/scenarios.md)")
     key = next((k for k in variants if str(k) == variant), None)
     if key is None:
         raise ScenarioError(
@@ -704,7 +729,8 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     goal = _vector(_get(v, "goal", list, path, w), 3, path, w + "goal")
     for label, q in (("start", start), ("goal", goal)):
         if not (bounds["x"][0] <= q[0] <= bounds["x"][1] and bounds["y"][0] <= q[1] <= bounds["y"][1]):
-            raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: outside the bounds {bounds!r}")
+            raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: outside the bounds "
+                                  f"(x in {list(bounds['x'])}, y in {list(bounds['y'])})")
     options = _get(v, "options", dict, path, w, default={})
     expect = _get(v, "expect", str, path, w, default="plan")
     if expect not in EXPECT:
