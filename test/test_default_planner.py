@@ -732,3 +732,17 @@ def test_a_landing_in_moves_may_first_lead_away_from_the_goal():
     near = next(i for i, x in enumerate(far) if x < 0.25)
     assert any(b > a for a, b in zip(far[near:], far[near + 1:]))
     assert d["stats"]["end_goal_distance"] < 0.01
+
+
+def test_a_shortcut_onto_the_pose_it_starts_from_is_no_motion():
+    """A shortcut or landing whose target is where the object already is (an angle of pi and one of
+    -pi, a few 1e-12 apart) has no motion to make: connect answers None instead of dividing by a
+    step count of zero (a user's triangle turned upside down crashed so in its shortcuts)."""
+    from uav_manip_planner.planner import make_planner, mechanics_for
+    sc = api.load_scenario("square_with_single_drone", "4")
+    opts = api.planner_options("default")
+    rrt = make_planner(sc, opts, sc.start, sc.goal, sc.goal_radius, 0, mechanics_for(sc, opts))
+    q = rrt.nodes[0].pose.copy()
+    for target in (q + [0.0, 0.0, 1e-12], np.array([q[0], q[1], q[2] + 2 * np.pi])):
+        assert rrt.connect(0, target, None) is None
+    assert len(rrt.nodes) == 1

@@ -64,8 +64,20 @@ def test_a_start_no_motion_leaves():
     sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
     sc.obj.mass = 12.0
     sc.environment[0].friction = 1.5
-    with pytest.raises(ValueError, match=r"start: .*no motion leaves it"):
+    with pytest.raises(ValueError, match=r"start: .*no motion leaves it") as e:
         api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+    assert "within the variant's limits" not in str(e.value)  # the variant limits nothing
+
+
+def test_a_start_the_variant_itself_holds_still_names_its_limits():
+    """The square on the table with only the fixed mode allowed and contact required: nothing can move
+    it, and the refusal names the variant's env_modes and require_contact as what to change."""
+    sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
+    sc.env_modes, sc.require_contact = ("fixed",), True
+    with pytest.raises(ValueError) as e:
+        api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+    assert ("no motion leaves it within the variant's limits (env_modes allows only fixed; require_contact "
+            "keeps the object touching; change them to allow more)") in str(e.value), str(e.value)
 
 
 @pytest.mark.parametrize("name,variant", FEASIBLE)

@@ -77,6 +77,8 @@ BAD = [
      "given twice in one mapping (first at line"),
     ("no variants", 'variants:\n  "1": {start: [0.5, 0.5, 0.0], goal: [2.0, 0.5, 0.0]}', "variants: {}",
      "variants", "the file has no variants"),
+    ("cable within the radius", "cable_length: 1.0", "cable_length: 0.05", "drones[0].cable_length",
+     "0.05: not longer than the drone's radius 0.1 m"),
     ("goal out of bounds", "goal: [2.0, 0.5, 0.0]", "goal: [9.0, 0.5, 0.0]", "variants.1.goal",
      "outside the bounds (x in [-1.0, 5.0], y in [0.0, 3.0])"),
 ]

@@ -9,6 +9,8 @@
   level hangs of a single cable, and a fixed set of poses spread over the
   goal ball). A plan must end held motionless, so a goal with no such pose
   near it has no plan.
+- The goal is not walled off from the start (enclosure.py): a disc inside
+  the object can get from the one to the other between the shapes.
 - Some motion leaves the start: the planner's own extension from the start
   towards the goal and a dozen nearby poses adds a node (every contact mode
   is tried on each).
@@ -25,8 +27,9 @@ import numpy as np
 
 from . import se2
 from .contacts import sat_depth
+from .enclosure import enclosed
 from .mechanics import Mechanics
-from .scenario import Scenario
+from .scenario import ENV_MODES, Scenario
 
 #: Poses spread over the goal ball that are tried when the goal pose itself is not held.
 GOAL_SAMPLES = 48
@@ -174,6 +177,11 @@ def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: 
     problem = goal_problem(mech, goal, radius, w_r, out_of_time)
     if problem:
         raise Infeasible(f"{names['goal']}: {_fmt(goal)}: {problem}")
+    walled = enclosed(scenario, start, goal, radius, w_r)
+    if walled is not None:
+        raise Infeasible(f"{names['goal']}: {_fmt(goal)}: walled off from the start: not even a disc of radius "
+                         f"{walled:.3f} m inside the object gets from the start to within the goal radius "
+                         f"{radius:g} of it between the environment's shapes (an opening that wide is needed)")
 
 
 def motion_problem(planner, start, goal) -> Optional[str]:
@@ -192,4 +200,18 @@ def motion_problem(planner, start, goal) -> Optional[str]:
                 return None  # a motion, or undecided in the time the checks have
     detail = (planner.mech.closest_refusal() or
               "every contact mode that moves the object needs forces the cables cannot give")
+    limits = _variant_limits(planner.sc)
+    if limits:
+        return f"no motion leaves it within the variant's limits ({limits}; change them to allow more): {detail}"
     return f"no motion leaves it ({detail})"
+
+
+def _variant_limits(scenario: Scenario) -> str:
+    """What the variant itself rules out, for a refusal of motion: its env_modes where they are not
+    all four, and require_contact ("" when it rules out nothing)."""
+    parts = []
+    if set(scenario.env_modes) != set(ENV_MODES):
+        parts.append(f"env_modes allows only {', '.join(scenario.env_modes)}")
+    if scenario.require_contact:
+        parts.append("require_contact keeps the object touching")
+    return "; ".join(parts)

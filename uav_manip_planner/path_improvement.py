@@ -350,6 +350,8 @@ class PathImprovement:
         the cost bound end it."""
         st = self.mech.state(self.nodes[a].pose)
         v_d = self.steer(st.q, target)
+        if self.twist_norm(v_d) * self.opt.vb_time < 1e-9:
+            return None  # the object is there already (an angle of pi and one of -pi): no motion to land with
         prev_att, prev_drones = self._edge_state(self.nodes[a], len(st.att))
         if not self._straight_free(st, v_d, stop=_QUICK_PROBES):
             return None  # the same motion for every mode: it touches or overlaps on the way

@@ -695,6 +695,12 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
                               default=DEFAULT_DRONE_MAX_SPEED),
             max_acceleration=_number(merged, "max_acceleration", dpath, dwhere, lo=0.0, lo_open=True,
                                      default=DEFAULT_DRONE_MAX_ACCELERATION)))
+        d = drones[-1]
+        if d.cable_length <= d.radius:
+            raise ScenarioError(
+                f"{path}: {w}cable_length: {d.cable_length:g}: not longer than the drone's radius {d.radius:g} m: "
+                f"its body would overlap the object at the hook wherever it flies (a cable must be longer "
+                f"than the radius; set cable_length or radius)")
     names = [d.name for d in drones]
     if len(set(names)) != len(names):
         raise ScenarioError(f"{path}: drones: {names!r}: drone names must be unique")

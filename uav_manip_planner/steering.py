@@ -310,7 +310,7 @@ class Steering:
             modes, lam, ds, _ = chosen
             length = self.twist_norm(v_o)
             if even and motion is None:  # equal steps onto the target: no sliver of a last step
-                dt = self.opt.vb_time / math.ceil(self.opt.vb_time / self._step_time(v_o) - 1e-9)
+                dt = self.opt.vb_time / max(1, math.ceil(self.opt.vb_time / self._step_time(v_o) - 1e-9))
             else:
                 dt = min(self.opt.vb_time if motion is None else motion[1], self._step_time(v_o))
             event, clear = self._scan(st, v_o, dt)
