@@ -276,7 +276,7 @@ def test_a_hook_on_the_corner_that_touches_a_wall_has_a_cable_clear_of_it(tmp_pa
     st = m.state(sc.start)
     attach = st.q[:2] + np.array([c.point for c in st.att]) @ se2.rotation(st.q[2]).T
     wall = m.bodies.env.planes[1]
-    assert 0.0 < bodies.point_depth(wall, attach[1]) < sc.max_penetration
+    assert 0.0 < wall.depth(*attach[1]) < sc.max_penetration
     assert not m.bodies.cable_in_environment(attach[1], attach[1] + [-0.3, 0.8])  # away from the wall
     assert m.bodies.cable_in_environment(attach[1], attach[1] + [0.3, 0.8])  # into it
     modes = ("fixed", "fixed", "strained", "loose")

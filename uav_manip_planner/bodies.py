@@ -105,12 +105,6 @@ class ShapeIndex:
         return False
 
 
-def point_depth(h: HalfPlanes, p) -> float:
-    """How deep world point p is inside the convex polygon (its nearest face), 0 outside."""
-    x, y = float(p[0]), float(p[1])
-    return max(0.0, min(a * x + b * y - c for a, b, c in h.planes))
-
-
 def segment_inside(h: HalfPlanes, a, b, clearance: float = CABLE_CLEARANCE) -> bool:
     """Whether the segment a-b runs through the polygon shrunk by ``clearance`` (Cyrus-Beck clipping
     against its inward half-planes): more than touching it."""
@@ -273,9 +267,9 @@ class Bodies:
         touches a shape is inside it by up to max_penetration, as the object is; a cable leaving
         the shape from there is clear of it)."""
         box = (min(a[0], p[0]), min(a[1], p[1]), max(a[0], p[0]), max(a[1], p[1]))
-        for h in self.env.near(*box):
-            if segment_inside(h, a, p) and \
-                    segment_inside(h, a, p, CABLE_CLEARANCE + min(self.max_penetration, point_depth(h, a))):
+        for h in self.env.near(*box):  # the plain test first: the hook's depth only for a cable it flags
+            if segment_inside(h, a, p) and segment_inside(
+                    h, a, p, CABLE_CLEARANCE + min(self.max_penetration, h.depth(float(a[0]), float(a[1])))):
                 return True
         return False
 

@@ -6,8 +6,8 @@ Wherever the object goes, that disc goes too, so if the disc's centre cannot get
 the start to its place at the goal through the free plane, neither can the object: the goal is
 enclosed (a room with walls and a roof around it, a cell too narrow to enter).
 
-The free plane is flooded on a grid of cells h apart (as fine as MAX_CELLS allows) over the bounds (grown by the disc's offset
-from the body origin): a cell is free where its centre is at least r - max_penetration - h/sqrt(2)
+The free plane is flooded on a grid of cells h apart (as fine as MAX_CELLS allows) over the bounds
+(grown by the disc's offset from the body origin): a cell is free where its centre is at least r - max_penetration - h/sqrt(2)
 from every environment shape. A distance moves by at most h/sqrt(2) within a cell, so every cell a
 path of the disc crosses is free, and the cells a path crosses are 8-connected: the grid joins what
 the plane joins (it may join more, never less). Unanswered (None) where the disc is small against
@@ -20,7 +20,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from .scenario import Scenario
+from .scenario import HalfPlanes, Scenario, following
 from .se2 import rotation
 
 MAX_CELLS = 8000
@@ -35,9 +35,7 @@ def inscribed_disc(scenario: Scenario) -> Tuple[np.ndarray, float]:
     best = (np.zeros(2), 0.0)
     for poly in scenario.obj.polygons:
         c = poly.mean(axis=0)
-        e = np.roll(poly, -1, axis=0) - poly
-        normal = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
-        r = float(np.min(np.abs(np.einsum("ij,ij->i", c - poly, normal))))
+        r = HalfPlanes(poly).depth(float(c[0]), float(c[1]))
         if r > best[1]:
             best = (c, r)
     return best
@@ -45,9 +43,8 @@ def inscribed_disc(scenario: Scenario) -> Tuple[np.ndarray, float]:
 
 def _distances(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     """Distance from each point to the convex (counter-clockwise) polygon, 0 inside it."""
-    a = poly
-    e = np.roll(poly, -1, axis=0) - poly
-    rel = points[:, None, :] - a[None, :, :]  # (n, edges, 2)
+    e = following(poly) - poly
+    rel = points[:, None, :] - poly[None, :, :]  # (n, edges, 2)
     t = np.clip(np.einsum("nej,ej->ne", rel, e) / np.einsum("ej,ej->e", e, e), 0.0, 1.0)
     gap = rel - t[:, :, None] * e[None, :, :]
     d = np.sqrt(np.min(np.einsum("nej,nej->ne", gap, gap), axis=1))
@@ -127,7 +124,8 @@ def enclosed(scenario: Scenario, start, goal, radius: float = 0.0, w_r: float = 
         return None
     # the goal's poses within the radius put the disc within reach of the goal's disc centre
     reach = radius + grow * radius / max(w_r, 1e-12) + h
-    near_goal = np.hypot(gx - disc(goal)[0], gy - disc(goal)[1]) <= reach
+    b = disc(goal)
+    near_goal = np.hypot(gx - b[0], gy - b[1]) <= reach
     if np.any(parts[near_goal] == parts[i, j]):
         return None
     return r

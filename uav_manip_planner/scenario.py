@@ -575,6 +575,10 @@ class HalfPlanes:
             return False
         return all(a * x + b * y >= c - tol for a, b, c in self.planes)
 
+    def depth(self, x: float, y: float) -> float:
+        """How deep the point is inside the polygon (to its nearest face), 0 outside."""
+        return max(0.0, min(a * x + b * y - c for a, b, c in self.planes))
+
 
 def _entry(data: dict, lib: dict, key: str, section: str, path: str, lib_path: str):
     value = data.get(key, ...)
