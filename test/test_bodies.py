@@ -149,6 +149,96 @@ def test_flight_between_waypoints_keeps_the_bodies_apart(plank):
     assert bodies.closest_in_flight(a, a, m.bodies.radii) is None
 
 
+WALLED = textwrap.dedent("""
+    name: walled
+    environment:
+      name: wall
+      shapes:
+        - {name: ground, friction: 0.5, vertices: [[-1, -1], [6, -1], [6, 0], [-1, 0]]}
+        - {name: wall, friction: 0.5, vertices: [[2.0, 1.5], [2.3, 1.5], [2.3, 4.0], [2.0, 4.0]]}
+    object: square
+    drones:
+      - {name: d0, model: standard, attachment: [-0.5, 0.5]}
+      - {name: d1, model: standard, attachment: [0.5, 0.5]}
+    bounds: {x: [-1, 6], y: [0, 4]}
+    variants:
+      "1": {start: [0.5, 0.5, 0.0], goal: [4.0, 0.5, 0.0]}
+    """)
+
+
+def test_a_drone_does_not_fly_through_a_shape_between_waypoints(tmp_path):
+    """Both ends clear, the straight flight between them through the wall: refused by the planner's
+    flight test and named by the checker; the same ends with a flight below the wall pass."""
+    path = tmp_path / "walled.yaml"
+    path.write_text(WALLED)
+    m = mc.Mechanics(load_scenario(str(path), "1"))
+    a = np.array([[1.5, 2.5], [0.0, 3.5]])
+    b = np.array([[2.8, 2.5], [0.0, 3.5]])  # d0 from left of the wall to right of it, at its height
+    assert m.bodies.drone_clear(0, a[0], np.zeros(3)) and m.bodies.drone_clear(0, b[0], np.zeros(3))
+    assert m.bodies.flight_problem(a, b) == "d0 flies through wall on the way"
+    assert not m.flight_ok(a, b)
+    below = np.array([[2.8, 1.3], [0.0, 3.5]])  # 0.2 m under the wall's foot: the body (0.1) clears it
+    assert m.flight_ok(np.array([[1.5, 1.3], [0.0, 3.5]]), below)
+    grazing = np.array([[2.8, 1.45], [0.0, 3.5]])  # 0.05 under it: the disc grazes the wall
+    assert not m.flight_ok(np.array([[1.5, 1.45], [0.0, 3.5]]), grazing)
+
+
+def test_a_drone_does_not_pass_through_the_object_on_its_way(plank):
+    """The object moves meanwhile: a drone that stays where a turning plank sweeps, or one that flies
+    across a plank that rests, is refused when the object's poses are given; one that flies
+    around it passes."""
+    m = mc.Mechanics(plank)
+    far = [[-3.0, 3.0], [-3.0, 4.0]]  # d1, d2 far away and still
+    q = np.array([2.0, 1.0, 0.0])
+    across = np.array([[2.0, 1.5], *far]), np.array([[2.0, 0.5], *far])  # d0 from above it to under it
+    assert m.bodies.drone_clear(0, across[0][0], q) and m.bodies.drone_clear(0, across[1][0], q)
+    assert m.flight_ok(*across)  # without the poses: only the environment and the drones
+    assert m.bodies.flight_problem(*across, q, q) == "d0 flies through the object on the way"
+    around = np.array([[3.3, 1.5], *far]), np.array([[3.3, 0.5], *far])  # past the plank's end (x 3.0)
+    assert m.flight_ok(*around, qa=q, qb=q)
+    still = np.array([[2.7, 1.5], *far])  # above the plank's right end; the plank turns 1.2 rad up,
+    turned = q + np.array([0.0, 0.0, 1.2])  # through where the drone is (at 0.6 rad) and past it
+    assert m.bodies.drone_clear(0, still[0], q) and m.bodies.drone_clear(0, still[0], turned)
+    assert m.flight_ok(still, still)
+    assert not m.flight_ok(still, still, qa=q, qb=turned)
+
+
+def test_the_flight_past_a_moving_object_is_never_passed_where_it_meets_it(plank):
+    """Random straight flights past the plank while it moves along a constant body twist: wherever
+    the flight test passes one, the drone's disc is clear of the object at 1000 poses along the
+    way (the chord bound never lets a meeting through); and a flight the test refuses does come
+    within the radius somewhere (the chord bound only decides when to sample, never refuses)."""
+    m = mc.Mechanics(plank)
+    b = m.bodies
+    rng = np.random.default_rng(12)
+    ts = np.linspace(0.0, 1.0, 1001)
+
+    def least_gap(pa, pb, qa, qb):  # the drone centre's least depth in the object grown by g, as g
+        v = se2.body_velocity(qa, qb)
+        lo = np.inf
+        for t in ts:
+            q = se2.integrate(qa, v, t)
+            p = se2.rotation(q[2]).T @ (pa + t * (pb - pa) - q[:2])
+            # HalfPlanes.contains(x, y, g) holds for g >= -min(a x + b y - c): the gap in its terms
+            lo = min(lo, max(-min(a * p[0] + bb * p[1] - c for a, bb, c in h.planes) for h in b.obj.planes))
+        return lo
+    passed = refused = 0
+    for _ in range(400):
+        qa = np.array([2.0, 1.0, rng.uniform(-0.5, 0.5)])
+        qb = qa + rng.normal(0.0, [0.3, 0.3, 0.4])
+        pa, pb = rng.uniform([0.5, -0.3], [3.5, 2.3], (2, 2))
+        if not (b.drone_clear(0, pa, qa) and b.drone_clear(0, pb, qb)):
+            continue
+        gap = least_gap(pa, pb, qa, qb)
+        if b.flight_clear_of_object(0, pa, pb, qa, qb):
+            passed += 1
+            assert gap > 0.1
+        else:
+            refused += 1
+            assert gap <= 0.1 + 0.01  # the sampling a quarter radius apart, not the chord bound
+    assert passed > 50 and refused > 50
+
+
 def test_segment_inside_is_more_than_touching():
     h = bodies.ShapeIndex([np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])]).planes[0]
     assert bodies.segment_inside(h, (-1.0, 0.5), (2.0, 0.5))
@@ -215,6 +305,30 @@ def test_checker_finds_what_the_placement_avoids():
     w0["drone_positions"][0] = list(a0 + np.array([0.0, -1.3]))
     errs = check_plan(bad)
     assert any("passes through ground" in e for e in errs) and any("overlaps ground" in e for e in errs)
+
+
+def test_checker_finds_a_drone_flying_through_a_shape_or_the_object_between_waypoints(tmp_path):
+    """Two waypoints whose drones are each clear, joined by a flight through something: the checker
+    names the drone, the flight and what it passes through (the wall; the object, which is
+    turning meanwhile), and how deep its centre goes."""
+    path = tmp_path / "walled.yaml"
+    path.write_text(WALLED)
+    r = api.plan(str(path), "1", seed=0, start=[0.5, 2.5, 0.0], goal=[0.5, 2.2, 0.0], time_limit=30)
+    assert r.success and check_plan(r.document) == [] and len(r.document["waypoints"]) >= 2
+    doc = r.document
+    bad = copy.deepcopy(doc)
+    a, b = bad["waypoints"][0], bad["waypoints"][1]
+    a["drone_positions"] = [[1.5, 3.0], a["drone_positions"][1]]
+    b["drone_positions"] = [[2.8, 3.0], b["drone_positions"][1]]
+    errs = [e for e in check_plan(bad) if "on the way" in e]
+    assert errs == ["waypoint 0->1: d0 (radius 0.1) flies through wall on the way (its centre 0.150 m inside it)"]
+    bad = copy.deepcopy(doc)
+    a, b = bad["waypoints"][0], bad["waypoints"][1]
+    qa, qb = np.asarray(a["object_pose"]), np.asarray(b["object_pose"])
+    a["drone_positions"][0] = list(qa[:2] + [0.0, 0.75])  # above the square ...
+    b["drone_positions"][0] = list(qb[:2] + [0.0, -0.75])  # ... to under it (its disc clear at both ends)
+    errs = [e for e in check_plan(bad) if "on the way" in e]
+    assert len(errs) == 1 and errs[0].startswith("waypoint 0->1: d0 (radius 0.1) flies through the object")
 
 
 def test_multi_drone_plans_keep_their_bodies_apart(plank):

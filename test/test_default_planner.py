@@ -720,12 +720,12 @@ def test_a_landing_in_moves_goes_on_through_poses_the_tree_already_has(monkeypat
 
 
 def test_a_landing_in_moves_may_first_lead_away_from_the_goal():
-    """terrain_crossing keep-contact, seed 0: the box rests on a pebble 0.22 short of the goal on the
-    top step. Sliding on, it would leave the pebble with nothing under it (the variant must keep
-    contact); the landing first pivots it on the pebble until its far corner is down on the step,
-    further from the goal (3.9) than before, then slides it on: the plan ends within 0.01 of the
-    goal, and every waypoint is valid."""
-    d = api.plan("terrain_crossing", "keep-contact", seed=0, time_limit=20).document
+    """terrain_crossing keep-contact, seed 1 (5 of seeds 0-7 do so): the box comes within 0.25 of
+    the goal on the top step's pebbles. Sliding straight on, it would leave a pebble with nothing
+    under it (the variant must keep contact); the landing first pivots it until its far corner is
+    down on the step, further from the goal (3.9) than before, then slides it on: the plan ends
+    within 0.01 of the goal, and every waypoint is valid."""
+    d = api.plan("terrain_crossing", "keep-contact", seed=1, time_limit=20).document
     assert check_plan(d) == []
     goal = np.array(d["request"]["goal"])
     far = [se2.distance(w["object_pose"], goal, 2.0) for w in d["waypoints"]]

@@ -52,6 +52,17 @@ def test_body_velocity_integrates_back():
     assert abs(se2.wrap(se2.integrate(q0, v, 1.0)[2] - q0[2]) - se2.wrap(q1[2] - q0[2]) / 2) < 1e-12
 
 
+def test_body_velocity_is_the_log_of_the_matrix_product_3_8():
+    """The written-out body_velocity is log(g(q0)^-1 g(q1)) / dt (3.8), also for turns near pi and
+    angles given beyond [-pi, pi)."""
+    for _ in range(300):
+        q0 = np.array([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-10, 10)])
+        q1 = q0 + rng.normal(size=3) * rng.choice([0.0, 0.01, 1.0, 3.0], 3)
+        dt = rng.uniform(0.2, 3.0)
+        expected = se2.log(se2.inverse(se2.pose_to_matrix(q0)) @ se2.pose_to_matrix(q1)) / dt
+        assert np.allclose(se2.body_velocity(q0, q1, dt), expected, atol=1e-9)
+
+
 @pytest.mark.parametrize("xi", TWISTS)
 def test_integrate_is_the_matrix_product_3_7(xi):
     for _ in range(3):

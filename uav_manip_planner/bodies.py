@@ -5,14 +5,20 @@ model's ``radius`` (DESIGN.md, "Plan document"), and a taut cable is the
 segment from its attachment point to its drone. A placement of the drones is
 valid when
 
-- each drone's disc is clear of every environment shape and of the object,
+- each drone's disc is clear of every environment shape and of the object
+  (a disc is clear of a polygon when its centre is outside the polygon
+  grown by the radius along every face normal: the faces pushed out, their
+  corners mitred, a little more than the disc's true reach at a corner),
 - any two drones are at least the sum of their radii apart,
 - no two taut cables cross, and no cable passes through the object or an
   environment shape (touching a corner is allowed; a loose cable is taken
   straight, as it cannot be shown to wrap around a shape within its length);
 
 and a straight flight of all drones at the same pace from one placement to
-the next keeps every two drones that far apart (:meth:`Bodies.flight_problem`).
+the next keeps every two drones that far apart and every disc clear of the
+environment and of the object, which moves meanwhile along the constant
+body twist from its pose at one placement to the next (3.7)
+(:meth:`Bodies.flight_problem`).
 
 Queries against the environment go through the shapes' bounding boxes first
 (:class:`ShapeIndex`), so a world of many shapes costs the few shapes near the
@@ -27,6 +33,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from . import se2
 from .scenario import HalfPlanes, Scenario
 
 #: A cable that runs inside a shape by less than this (m, perpendicular to the shape's faces) only touches it.
@@ -249,6 +256,7 @@ class Bodies:
         self.env = shape_index([s.vertices for s in scenario.environment])
         self.env_names = [s.name for s in scenario.environment]
         self.obj = shape_index(scenario.obj.polygons)  # body frame
+        self.obj_reach = max(float(np.hypot(p[:, 0], p[:, 1]).max()) for p in scenario.obj.polygons)
         self.max_penetration = scenario.max_penetration
 
     def drone_clear(self, j: int, p, q) -> bool:
@@ -305,11 +313,61 @@ class Bodies:
                 return f"{self.names[j]}: its cable passes through the object"
         return None
 
-    def flight_problem(self, a: np.ndarray, b: np.ndarray) -> Optional[str]:
-        """Why the straight flight of every drone from positions a to b (the same pace) brings two
-        drones closer than their bodies allow, or None."""
+    def flight_problem(self, a: np.ndarray, b: np.ndarray, qa=None, qb=None) -> Optional[str]:
+        """Why the straight flight of every drone from positions a to b (the same pace) is not
+        clear, or None: two drones closer than their bodies allow, a disc through an environment
+        shape, or (with the object's poses qa at a and qb at b) through the object on its way
+        from qa to qb."""
         pair = closest_in_flight(a, b, self.radii)
-        if pair is None:
-            return None
-        i, j, d = pair
-        return f"{self.names[i]} and {self.names[j]} come {d:.3f} m close on the way"
+        if pair is not None:
+            i, j, d = pair
+            return f"{self.names[i]} and {self.names[j]} come {d:.3f} m close on the way"
+        for j in range(len(a)):
+            pa, pb = a[j], b[j]
+            r = float(self.radii[j])
+            box = (min(pa[0], pb[0]) - r, min(pa[1], pb[1]) - r, max(pa[0], pb[0]) + r, max(pa[1], pb[1]) + r)
+            moves = pa[0] != pb[0] or pa[1] != pb[1]  # one that stays was clear of the environment where it is
+            for i in self.env.near_indices(*box) if moves else ():
+                if segment_inside(self.env.planes[i], pa, pb, -r):
+                    return f"{self.names[j]} flies through {self.env_names[i]} on the way"
+            if qa is not None and not self.flight_clear_of_object(j, pa, pb, qa, qb):
+                return f"{self.names[j]} flies through the object on the way"
+        return None
+
+    def flight_clear_of_object(self, j: int, pa, pb, qa, qb) -> bool:
+        """Drone j's disc, flying straight from pa to pb while the object moves from qa to qb along
+        the constant body twist v (3.7), stays clear of the object (world points and poses).
+
+        In the object's frame the drone runs along the curve b(t) = R(theta(t))^T (p(t) - x(t)),
+        0 <= t <= 1, b' = -omega J b + R^T u - v_xy (u = pb - pa), so |b''| <= |omega| (|omega| B +
+        |v_xy| + 2 |u|) with B = |b(0)| + |v_xy| + |u| >= |b(t)|, and the curve stays within e =
+        max |b''| / 8 of its chord. A chord clear of the object grown by the radius and e is clear;
+        otherwise (the chord is the curve when omega = 0) the curve is sampled at most a quarter
+        radius apart (by its length, at most |omega| B + |v_xy| + |u|). A drone that stays beyond
+        the object's reach from its origin (|b(t)| >= (|b(0)| + |b(1)| - |v_xy| - |u|) / 2) is
+        clear at once."""
+        r = float(self.radii[j])
+        v = se2.body_velocity(qa, qb)
+        w, v_xy, u = abs(float(v[2])), math.hypot(v[0], v[1]), math.hypot(pb[0] - pa[0], pb[1] - pa[1])
+
+        def body(p, q):
+            c, s = math.cos(q[2]), math.sin(q[2])
+            dx, dy = p[0] - q[0], p[1] - q[1]
+            return c * dx + s * dy, -s * dx + c * dy
+        ba, bb = body(pa, qa), body(pb, qb)
+        na = math.hypot(ba[0], ba[1])
+        if 0.5 * (na + math.hypot(bb[0], bb[1]) - v_xy - u) > self.obj_reach + r:
+            return True
+        big = na + v_xy + u
+        e = w * (w * big + v_xy + 2.0 * u) / 8.0
+        if not any(segment_inside(h, ba, bb, -(r + e)) for h in self.obj.planes):
+            return True
+        if w == 0.0:
+            return False
+        n = max(2, math.ceil((w * big + v_xy + u) / (0.25 * r)))
+        for k in range(1, n):
+            t = k / n
+            bx, by = body((pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])), se2.integrate(qa, v, t))
+            if self.obj.contains(bx, by, r):
+                return False
+        return True

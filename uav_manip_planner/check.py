@@ -198,6 +198,24 @@ def _segment_depth(a, b, cv: _Convex) -> float:
     return depth
 
 
+def _segment_distance(a, b, cv: _Convex) -> float:
+    """Distance between the segment a-b and a convex polygon; where they meet, minus how deep the
+    segment runs into it (_segment_depth). For disjoint convex sets, the least of the ends'
+    distances to the polygon and the vertices' distances to the segment."""
+    ends = min(_disc_distance(a, cv), _disc_distance(b, cv))
+    depth = _segment_depth(a, b, cv)
+    if ends <= 0 or depth > 0:
+        return -depth
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    dx, dy = bx - ax, by - ay
+    dd = max(1e-18, dx * dx + dy * dy)
+    best = ends
+    for x, y, _, _, _, _, _ in cv.edges:
+        t = min(1.0, max(0.0, ((x - ax) * dx + (y - ay) * dy) / dd))
+        best = min(best, math.hypot(ax + t * dx - x, ay + t * dy - y))
+    return best
+
+
 def _cross(a0, a1, b0, b1) -> bool:
     def o(p, q, r):
         return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
@@ -242,11 +260,45 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
     return errs
 
 
-def _check_flight(tag: str, a: dict, b: dict, drones: list) -> List[str]:
-    """The straight flight of all drones at the same pace from waypoint a to b keeps their bodies apart."""
+def _gap_words(gap: float) -> str:
+    """A drone centre's least distance to a shape on its way, in words (negative: inside it)."""
+    return f"its centre {-gap:.3f} m inside it" if gap < 0 else f"its centre {gap:.3f} m from it"
+
+
+def _check_flight(tag: str, a: dict, b: dict, drones: list, env: List[_Convex], env_names: list, boxes: _Boxes,
+                  body: List[_Convex], reach: float) -> List[str]:
+    """The straight flight of all drones at the same pace from waypoint a to b keeps their bodies apart
+    and clear of the environment (``boxes``: its shapes' bounding boxes) and of the object (``body``:
+    its polygons in its own frame, all within ``reach`` of its origin) on its way from a's pose to
+    b's along the constant body twist (_interp): sampled at most a quarter radius apart along the
+    drone's path relative to the object, where it comes within reach of the origin."""
     errs = []
     pa, pb = np.asarray(a["drone_positions"], float), np.asarray(b["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
+    qa, qb = np.asarray(a["object_pose"], float), np.asarray(b["object_pose"], float)
+    twist = _log(qa, qb)
+    poses = {}  # the object's poses on the way, by sample count: shared by the drones
+    for j, d in enumerate(drones):
+        r = radius[j]
+        for i in boxes.near((pa[j], pb[j]), r):
+            gap = _segment_distance(pa[j], pb[j], env[i])
+            if gap < r - GEOM_TOL:
+                errs.append(f"{tag}: {d['name']} (radius {r}) flies through {env_names[i]} on the way "
+                            f"({_gap_words(gap)})")
+        ba, bb = _rot(qa[2]).T @ (pa[j] - qa[:2]), _rot(qb[2]).T @ (pb[j] - qb[:2])
+        drift = float(np.linalg.norm(pb[j] - pa[j]) + np.linalg.norm(twist[:2]))  # bounds |b(t)|'s change rate
+        if 0.5 * (np.linalg.norm(ba) + np.linalg.norm(bb) - drift) > reach + r:
+            continue  # never within reach of the object's origin
+        n = max(SUBSTEPS, math.ceil((drift + abs(twist[2]) * (np.linalg.norm(ba) + drift)) / (0.25 * r)))
+        n = 1 << max(0, n - 1).bit_length()  # a power of two: counts shared between drones
+        if n not in poses:
+            poses[n] = [(k / n, _interp(qa, qb, k / n)) for k in range(1, n)]
+        gap = math.inf
+        for t, q in poses[n]:
+            p = _rot(q[2]).T @ (pa[j] + t * (pb[j] - pa[j]) - q[:2])
+            gap = min(gap, min(_disc_distance(p, cv) for cv in body))
+        if gap < r - GEOM_TOL:
+            errs.append(f"{tag}: {d['name']} (radius {r}) flies through the object on the way ({_gap_words(gap)})")
     for j in range(len(drones)):
         for i in range(j):
             r0, r1 = pa[i] - pa[j], pb[i] - pb[j]
@@ -384,6 +436,8 @@ def check_plan(doc: dict) -> List[str]:
     env = [np.asarray(e["vertices"], float) for e in doc["environment"]]
     boxes = _Boxes(env)
     convex_env = [_Convex(e) for e in env]
+    body_polys = [_Convex(p) for p in obj["polygons"]]
+    reach = max(float(np.linalg.norm(np.asarray(p, float), axis=1).max()) for p in obj["polygons"])
     env_names = [e["name"] for e in doc["environment"]]
     max_pen = doc["max_penetration"]
     req = doc["request"]
@@ -471,7 +525,8 @@ def check_plan(doc: dict) -> List[str]:
                     errs.append(f"{tag}: {dr['name']} tilt above {dr['max_tilt']} rad")
         errs += _check_bodies(tag, w, drones, convex_env, env_names, [_Convex(p) for p in polys], boxes, max_pen)
         if k + 1 < len(wps):
-            errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones)
+            errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones, convex_env, env_names, boxes,
+                                  body_polys, reach)
             q1 = np.asarray(wps[k + 1]["object_pose"], float)
             R1 = _rot(q1[2])
             for c in w["contacts"]:

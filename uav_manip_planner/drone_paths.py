@@ -23,8 +23,8 @@ load, so a contact the plan presses stays pressed); the drones follow by
 the inverse configuration (3.16) and thrust (3.15) within the limits of
 3.2.3; a drone on a loose cable flies to the pulled position when it is
 within cable length and free. A change is kept only when it shortens the
-drones' two moves around the waypoint and no drone moves more than
-``max_jump`` between waypoints. Quasi-dynamic waypoints keep their forces.
+drones' two moves around the waypoint and the drones fly to and from it
+clear of everything, none more than ``max_jump`` (Mechanics.flight_ok). Quasi-dynamic waypoints keep their forces.
 """
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import stability
-from .mechanics import Mechanics, PoseState, Modes, cable_force_maps, drone_jump, force_constraints
+from .mechanics import Mechanics, PoseState, Modes, cable_force_maps, force_constraints
 from .se2 import rotation
 
 REVERSAL_MIN_MOVE = 0.01
@@ -259,7 +259,9 @@ def smooth(mech: Mechanics, waypoints: List[dict], waypoint_dict, max_jump: floa
                 continue
             if stable_slides and not stability.slide_holds(mech.scenario, st, modes, lam, ds.positions):
                 continue
-            if any(drone_jump(pos[i], ds.positions) > max_jump for i in (k - 1, k + 1) if 0 <= i < n):
+            poses = [np.asarray(out[i]["object_pose"], float) for i in (k - 1, k + 1)]
+            if not (mech.flight_ok(pos[k - 1], ds.positions, max_jump, poses[0], q) and
+                    mech.flight_ok(ds.positions, pos[k + 1], max_jump, q, poses[1])):
                 continue
             if _local_length(pos, k, ds.positions) < _local_length(pos, k, pos[k]) - _GAIN:
                 new = waypoint_dict(mech, st, modes, lam, ds)

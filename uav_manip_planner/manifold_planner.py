@@ -178,9 +178,11 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
         return self.mech.motion_modes(st)
 
     def forces_for(self, st: PoseState, env_modes: Tuple[str, ...], previous_att: Optional[Modes],
-                   previous_drones: Optional[np.ndarray], allow_jump: bool = False):
+                   previous_drones: Optional[np.ndarray], allow_jump: bool = False, previous_pose=None):
         """The first attachment modes (by preference) whose forces and drones are valid and whose
-        drones stay within max_drone_jump of the previous ones: (modes, lambda, drones, jumps).
+        drones stay within max_drone_jump of the previous ones and fly to them clear of everything
+        (from the object's ``previous_pose``, where the previous drones held it, to st):
+        (modes, lambda, drones, jumps).
         With allow_jump, a valid choice that jumps is returned (jumps True) when none stays close."""
         jumping = None
         for att in self.mech.attachment_candidates(st, tuple(env_modes), previous_att):
@@ -196,7 +198,7 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
             if self.opt.stable_slides and not stability.slide_holds(self.sc, st, modes, lam, ds.positions):
                 continue
             if previous_drones is not None and not self.mech.flight_ok(previous_drones, ds.positions,
-                                                                      self.opt.max_drone_jump):
+                                                                      self.opt.max_drone_jump, previous_pose, st.q):
                 jumping = jumping or (modes, lam, ds, True)
                 continue
             return modes, lam, ds, False

@@ -583,13 +583,15 @@ class Mechanics:
         """The report's validity modes: every environment contact fixed, every cable strained."""
         return ("fixed",) * len(state.env) + ("strained",) * len(state.att)
 
-    def static_hold(self, state: PoseState, previous: Optional[np.ndarray] = None, max_jump: float = math.inf):
+    def static_hold(self, state: PoseState, previous: Optional[np.ndarray] = None, max_jump: float = math.inf,
+                    previous_pose=None):
         """A motionless equilibrium at the state within the drone limits: (modes, lambda, DroneState) or None.
 
         Modes tried: every environment contact fixed and every cable strained
         first, then every combination of fixed/separate and strained/loose (up to
         HOLD_EXHAUSTIVE of them; beyond, the relaxed problem's choice, :meth:`relaxed_modes`).
-        With previous drone positions, the flight from them must be valid (:meth:`flight_ok`).
+        With previous drone positions, the flight from them must be valid (:meth:`flight_ok`; with
+        ``previous_pose``, the object's pose where the drones were there, clear of the object too).
         """
         first = self.static_modes(state)
         n_env, n_att = len(state.env), len(state.att)
@@ -604,14 +606,18 @@ class Mechanics:
             if held is None:
                 continue
             lam, ds = held
-            if ds.valid and (previous is None or self.flight_ok(previous, ds.positions, max_jump)):
+            if ds.valid and (previous is None or self.flight_ok(previous, ds.positions, max_jump,
+                                                                previous_pose, state.q)):
                 return modes, lam, ds
         return None
 
-    def flight_ok(self, a: np.ndarray, b: np.ndarray, max_jump: float = math.inf) -> bool:
+    def flight_ok(self, a: np.ndarray, b: np.ndarray, max_jump: float = math.inf, qa=None, qb=None) -> bool:
         """The drones may fly straight from positions a to b between two waypoints: none moves more
-        than max_jump, and no two come closer than their bodies allow on the way."""
-        return (max_jump == math.inf or drone_jump(a, b) <= max_jump) and self.bodies.flight_problem(a, b) is None
+        than max_jump, no two come closer than their bodies allow on the way, and none flies through
+        the environment, nor (given the object's poses qa at a and qb at b) through the object
+        (bodies.Bodies.flight_problem)."""
+        return (max_jump == math.inf or drone_jump(a, b) <= max_jump) and \
+            self.bodies.flight_problem(a, b, qa, qb) is None
 
     def world_forces(self, state: PoseState, lam: np.ndarray, first: int = 0) -> np.ndarray:
         """The force on the object in the world frame of each contact from index ``first`` on

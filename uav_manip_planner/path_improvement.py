@@ -85,12 +85,14 @@ class PathImprovement:
             ds = self.mech.drones(st, node.modes, lam, prev)
             if not ds.valid or not self._slide_holds(st, node.modes, lam, ds):
                 continue
-            if before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump):
+            if before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump,
+                                                                     self.edge_pose(before), before.pose):
                 continue
             if k + 1 < len(path):
-                if not self.mech.flight_ok(ds.positions, self.nodes[path[k + 1]].drones.positions, jump):
+                if not self.mech.flight_ok(ds.positions, self.nodes[path[k + 1]].drones.positions, jump,
+                                           before.pose, node.pose):
                     continue
-            elif self.mech.static_hold(self.mech.state(node.pose), ds.positions, jump) is None:
+            elif self.mech.static_hold(self.mech.state(node.pose), ds.positions, jump, before.pose) is None:
                 continue
             node.forces, node.drones = lam, ds
 
@@ -143,7 +145,7 @@ class PathImprovement:
                     break
                 if se2.distance(self.nodes[k].pose, self.goal, self.opt.w_r) < _GOAL_LANDING_TOL:
                     landed = self.mech.static_hold(self.mech.state(self.goal), self.nodes[k].drones.positions,
-                                                   self.opt.max_drone_jump) is not None
+                                                   self.opt.max_drone_jump, self.edge_pose(self.nodes[k])) is not None
                     second = [] if landed else None
                 else:
                     second = self.connect(k, self.goal, None)
@@ -237,10 +239,12 @@ class PathImprovement:
                     options[k].append((env + att, lam, ds))
         hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
 
-        def step_cost(a, b) -> float:
-            """Cost of choice b after choice a; inf when the drones jump too far."""
+        def step_cost(a, b, k: int) -> float:
+            """Cost of choice b at path index k after choice a at k - 1; inf when the drones jump too
+            far or do not fly clear (the drones of the edge into path[k] hold path[k - 1])."""
             (ma, _, da), (mb, _, db) = a, b
-            if da is not None and not self.mech.flight_ok(da.positions, db.positions, self.opt.max_drone_jump):
+            if da is not None and not self.mech.flight_ok(da.positions, db.positions, self.opt.max_drone_jump,
+                                                          self.nodes[path[k - 2]].pose, self.nodes[path[k - 1]].pose):
                 return math.inf
             switches = 0 if ma is None else sum(x != y for x, y in zip(ma[-n_att:], mb[-n_att:]))
             return self.opt.switch_cost * switches
@@ -251,11 +255,12 @@ class PathImprovement:
             row = []
             for b in options[k]:
                 own = length[k] * mc.total_thrust(b[2].thrusts)
-                row.append(min(((best[k - 1][p][0] + step_cost(a, b) + own, p)
+                row.append(min(((best[k - 1][p][0] + step_cost(a, b, k) + own, p)
                                 for p, a in enumerate(options[k - 1])), default=(math.inf, None)))
             best.append(row)
         for c, (_, _, ds) in enumerate(options[-1]):
-            if self.mech.static_hold(hold_at_goal, ds.positions, self.opt.max_drone_jump) is None:
+            if self.mech.static_hold(hold_at_goal, ds.positions, self.opt.max_drone_jump,
+                                     self.nodes[path[-2]].pose) is None:
                 best[-1][c] = (math.inf, None)
         c = min(range(len(options[-1])), key=lambda i: best[-1][i][0])
         if best[-1][c][0] == math.inf:
@@ -363,7 +368,7 @@ class PathImprovement:
             v_o = self.mech.solve_velocity(st, env_modes, v_d)
             if v_o is None or self.twist_norm(v_o - v_d) > 1e-9:
                 continue
-            first = self.forces_for(st, env_modes, prev_att, prev_drones)
+            first = self.forces_for(st, env_modes, prev_att, prev_drones, previous_pose=self.edge_pose(self.nodes[a]))
             if not self.opt.quasi_dynamic:
                 if first is None:
                     continue  # not even the first step can be held
@@ -381,11 +386,14 @@ class PathImprovement:
             ok = added and se2.distance(self.nodes[added[-1]].pose, target, self.opt.w_r) < \
                 (_GOAL_LANDING_TOL if np.array_equal(target, self.goal) else 1e-9)
             if ok:
-                landing = self.nodes[added[-1]].drones.positions
+                end = self.nodes[added[-1]]
+                landing, landing_pose = end.drones.positions, self.edge_pose(end)
                 if after is not None:
-                    ok = self.mech.flight_ok(landing, self.nodes[after].drones.positions, self.opt.max_drone_jump)
+                    ok = self.mech.flight_ok(landing, self.nodes[after].drones.positions, self.opt.max_drone_jump,
+                                             landing_pose, end.pose)
                 else:  # the goal: its static hold must follow from the new drones
-                    ok = self.mech.static_hold(self.mech.state(target), landing, self.opt.max_drone_jump) is not None
+                    ok = self.mech.static_hold(self.mech.state(target), landing, self.opt.max_drone_jump,
+                                               landing_pose) is not None
             if ok:
                 return added
             self._truncate(size)

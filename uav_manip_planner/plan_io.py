@@ -65,15 +65,15 @@ def build_waypoints(mech: Mechanics, result: TreeResult) -> List[Dict[str, Any]]
     """The plan's waypoints along result.path (empty for a failed run)."""
     nodes, path = result.nodes, result.path
     out = []
-    previous = None
+    previous = previous_pose = None
     for k, idx in enumerate(path):
         st = mech.state(nodes[idx].pose)
         if k + 1 < len(path):
             child = nodes[path[k + 1]]
             out.append(waypoint_dict(mech, st, child.modes, child.forces, child.drones, child.motion))
-            previous = child.drones.positions
+            previous, previous_pose = child.drones.positions, st.q
             continue
-        hold = mech.static_hold(st, previous, result.max_drone_jump)
+        hold = mech.static_hold(st, previous, result.max_drone_jump, previous_pose)
         if hold is None:
             raise RuntimeError(f"goal node {nodes[idx].pose.tolist()} has no static equilibrium within the limits")
         out.append(waypoint_dict(mech, st, *hold))

@@ -328,7 +328,8 @@ class RRT:
             if lam is None:
                 continue
             ds = self.mech.drones(st, modes, lam, previous)
-            if not ds.valid or (previous is not None and not self.mech.flight_ok(previous, ds.positions)):
+            if not ds.valid or (previous is not None and
+                                not self.mech.flight_ok(previous, ds.positions, qa=self.edge_pose(near), qb=st.q)):
                 continue
             v_o = self.mech.solve_velocity(st, modes[:len(st.env)], v_d)
             if v_o is None:
@@ -354,7 +355,13 @@ class RRT:
         """A goal node must be a valid last waypoint: held motionless within the drone limits."""
         node = self.nodes[idx]
         previous = node.drones.positions if node.drones is not None else None
-        return self.mech.static_hold(self.mech.state(node.pose), previous, self.opt.max_drone_jump) is not None
+        return self.mech.static_hold(self.mech.state(node.pose), previous, self.opt.max_drone_jump,
+                                     self.edge_pose(node)) is not None
+
+    def edge_pose(self, node: Node) -> Optional[np.ndarray]:
+        """The object's pose where the drones of the edge into node hold it: its parent's (None at
+        the root). A flight from those drones to the next ones starts there."""
+        return None if node.parent is None else self.nodes[node.parent].pose
 
     def run(self, time_limit: Optional[float] = None, progress: Optional[ProgressFn] = None,
             should_stop: Optional[Callable[[], bool]] = None, started: Optional[float] = None) -> TreeResult:

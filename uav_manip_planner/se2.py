@@ -89,8 +89,18 @@ def inverse(g: np.ndarray) -> np.ndarray:
 
 
 def body_velocity(q0, q1, dt: float = 1.0) -> np.ndarray:
-    """(3.8): body twist that takes pose q0 to q1 in time dt."""
-    return log(inverse(pose_to_matrix(q0)) @ pose_to_matrix(q1)) / float(dt)
+    """(3.8): body twist that takes pose q0 to q1 in time dt, log(g(q0)^-1 g(q1)) / dt written out
+    in plain floats (on the hot path of steering and of the drones' flight checks; the product of
+    the matrices is tested against it)."""
+    th0 = float(q0[2])
+    c, s = math.cos(th0), math.sin(th0)
+    dx, dy = float(q1[0]) - float(q0[0]), float(q1[1]) - float(q0[1])
+    x, y = c * dx + s * dy, -s * dx + c * dy
+    th = wrap(float(q1[2]) - th0)
+    a = 1.0 - th * th / 12.0 if abs(th) < _SMALL else 0.5 * th / math.tan(0.5 * th)
+    half = 0.5 * th
+    dt = float(dt)
+    return np.array([(a * x + half * y) / dt, (-half * x + a * y) / dt, th / dt])
 
 
 def integrate(q, v_b, dt: float) -> np.ndarray:

@@ -93,7 +93,8 @@ class Steering:
         if lam_a is None:
             return None
         ds_a = self.mech.drones(st, hold_a, lam_a, prev)
-        if not ds_a.valid or not self.mech.flight_ok(prev, ds_a.positions, self.opt.max_drone_jump):
+        if not ds_a.valid or not self.mech.flight_ok(prev, ds_a.positions, self.opt.max_drone_jump,
+                                                     self.edge_pose(self.nodes[i_node]), q):
             return None
         added: List[int] = []
 
@@ -116,7 +117,8 @@ class Steering:
         for k in range(1, n1 + 1):
             pos = ds_a.positions + (goal_pos - ds_a.positions) * (k / n1)
             ds = self.mech.drones(st, hold_a, lam_a, pos)
-            if not ds.valid or not np.allclose(ds.positions, pos) or not self.mech.flight_ok(last.positions, pos):
+            if not ds.valid or not np.allclose(ds.positions, pos) or \
+                    not self.mech.flight_ok(last.positions, pos, qa=q, qb=q):
                 undo()
                 return None
             push(hold_a, lam_a, ds)
@@ -125,7 +127,7 @@ class Steering:
         hold_b = env + tuple("strained" if "strained" in (prev_att[j], modes_b[n_env + j]) else "loose"
                              for j in range(n_att))
         s = 0.0
-        while not self.mech.flight_ok(last.positions, ds_b.positions, self.opt.max_drone_jump):
+        while not self.mech.flight_ok(last.positions, ds_b.positions, self.opt.max_drone_jump, q, q):
             if len(added) > 60:
                 undo()
                 return None
@@ -133,7 +135,7 @@ class Steering:
             for _ in range(30):
                 lam = (1.0 - hi) * lam_a + hi * lam_b
                 ds = self.mech.drones(st, hold_b, lam, last.positions)
-                if ds.valid and self.mech.flight_ok(last.positions, ds.positions, self.opt.max_drone_jump):
+                if ds.valid and self.mech.flight_ok(last.positions, ds.positions, self.opt.max_drone_jump, q, q):
                     break
                 hi = s + 0.5 * (hi - s)
             else:
@@ -210,7 +212,8 @@ class Steering:
             if extended >= limit or (deadline is not None and deadline()):
                 break
             for env_modes in mode_list:
-                first = self.forces_for(st, env_modes, prev_att, prev_drones, allow_jump=True)
+                first = self.forces_for(st, env_modes, prev_att, prev_drones, allow_jump=True,
+                                        previous_pose=self.edge_pose(near))
                 if first is None and not self.opt.quasi_dynamic:
                     continue
                 new = self.extend_along(i_near, st, env_modes, twists[env_modes], q_rand, kind, deadline,
@@ -274,6 +277,7 @@ class Steering:
         added: List[int] = []
         parent = i_from
         prev_att, prev_drones = self._edge_state(self.nodes[i_from], len(st.att))
+        prev_pose = self.edge_pose(self.nodes[i_from])  # where the prev_drones hold the object
         travelled = 0.0
         to_goal = np.array_equal(target, self.goal)
         if reach is None:
@@ -289,11 +293,11 @@ class Steering:
                 if v_o is None or abs(v_o).max() < self.opt.velocity_threshold:
                     break  # v_o = 0: the manifold's closest point to the target
             chosen = first if first is not None and not added else \
-                self.forces_for(st, env_modes, prev_att, prev_drones)
+                self.forces_for(st, env_modes, prev_att, prev_drones, previous_pose=prev_pose)
             motion = None
             if chosen is None and self.opt.quasi_dynamic:
                 chosen, motion = self.quasi_dynamic_step(st, env_modes, target, kind, prev_att,
-                                                         prev_drones)
+                                                         prev_drones, prev_pose)
                 v_o = motion[0] if motion is not None else v_o
             if chosen is None:
                 if last_v is not None and self.nodes[added[-1]].motion is None:
@@ -306,7 +310,7 @@ class Steering:
                     break
                 added += moved
                 parent = moved[-1]
-                prev_drones = self.nodes[parent].drones.positions
+                prev_drones, prev_pose = self.nodes[parent].drones.positions, st.q
             modes, lam, ds, _ = chosen
             length = self.twist_norm(v_o)
             if even and motion is None:  # equal steps onto the target: no sliver of a last step
@@ -332,7 +336,7 @@ class Steering:
                 break
             added.append(idx)
             travelled += step_len
-            parent, prev_att, prev_drones = idx, modes[len(env_modes):], ds.positions
+            parent, prev_att, prev_drones, prev_pose = idx, modes[len(env_modes):], ds.positions, st.q
             if event is not None:
                 break  # a contact appeared: the next expansion picks the new modes
             if dt >= self.opt.vb_time - 1e-12 or se2.distance(q_new, target, self.opt.w_r) < 1e-9:
@@ -365,7 +369,8 @@ class Steering:
         return bool(np.min(d) < self.opt.goal_cover_radius)
 
     def quasi_dynamic_step(self, st: PoseState, env_modes: Tuple[str, ...], target, kind: str,
-                           previous_att: Optional[Modes], previous_drones: Optional[np.ndarray]):
+                           previous_att: Optional[Modes], previous_drones: Optional[np.ndarray],
+                           previous_pose=None):
         """The quasi-dynamic option (6.5) where no static forces hold the object: the forces whose
         unbalanced wrench moves it towards target within one time step h (mechanics
         .solve_quasi_dynamic), attachment modes by preference, drones valid and within
@@ -384,7 +389,8 @@ class Steering:
                 continue
             ds = self.mech.drones(st, modes, sol[1], previous_drones)
             if not ds.valid or (previous_drones is not None and
-                                not self.mech.flight_ok(previous_drones, ds.positions, self.opt.max_drone_jump)):
+                                not self.mech.flight_ok(previous_drones, ds.positions, self.opt.max_drone_jump,
+                                                        previous_pose, st.q)):
                 continue
             return (modes, sol[1], ds, False), (sol[0], h)
         return None, None
@@ -428,7 +434,8 @@ class Steering:
         if not _contacts_follow(st, node.modes, q, self.sc.max_penetration):
             return []  # a contact the motion keeps has left its surface on the way (slid off its end)
         landed = self.check_validity(q)
-        if landed is None or self.mech.static_hold(landed, node.drones.positions, self.opt.max_drone_jump) is None:
+        if landed is None or self.mech.static_hold(landed, node.drones.positions, self.opt.max_drone_jump,
+                                                   parent.pose) is None:
             return []
         length = self.twist_norm(v) * dt
         idx = self.add_node(Node(q, node.parent, node.modes, node.drones, node.forces,
