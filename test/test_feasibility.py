@@ -54,7 +54,8 @@ def test_a_goal_no_mode_holds_is_refused_and_one_within_reach_is_not():
 def test_a_drone_that_cannot_hover():
     sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
     sc.drones[1].max_thrust = 3.0
-    with pytest.raises(ValueError, match=r"drones: drone_1: max_thrust 3 N is below its own weight 4\.91 N"):
+    with pytest.raises(ValueError, match=r"square_on_surface\.yaml: drones\[1\]\.max_thrust: 3 N: below the own "
+                                         r"weight of drone 'drone_1', 4\.91 N \(mass 0\.5 kg\): it cannot hover"):
         api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
 
 

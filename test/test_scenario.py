@@ -70,6 +70,9 @@ BAD = [
     ("normal outward", "attachment: [0.0, 0.5]}", "attachment: [0.0, 0.5], normal: [0.0, 1.0]}", "normal",
      "does not point into the object at its attachment [0.0, 0.5] (it must: the cable pulls away from it); "
      "did you mean [0.0, -1.0]?"),
+    ("normal along the face", "attachment: [0.0, 0.5]}", "attachment: [-0.5, 0.2]}", "drones[0].normal",
+     "[0.0, -1.0] (the default: none is given): does not point into the object at its attachment [-0.5, 0.2] "
+     "(it must: the cable pulls away from it); the face it is on points in along [1.0, 0.0]"),
     ("unknown mode", '"1": {start', '"1": {env_modes: [hover], start', "env_modes", "'hover'"),
     ("non-convex shape", "[[-1, -1], [5, -1], [5, 0], [-1, 0]]", "[[-1, -1], [5, -1], [5, 0], [2, -0.5], [-1, 0]]",
      "shapes[0].vertices", "a non-convex environment shape is several convex shapes"),

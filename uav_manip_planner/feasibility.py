@@ -61,11 +61,14 @@ def air_thrust_problem(scenario: Scenario) -> Optional[str]:
 
 
 def drone_problem(scenario: Scenario) -> Optional[str]:
-    """Why some drone cannot even hover (its max_thrust below its own weight), or None."""
-    for d in scenario.drones:
+    """Why some drone cannot even hover (its max_thrust below its own weight), or None: named as the
+    other refusals of a scenario file are, by the file and the field, e.g.
+    "x.yaml: drones[1].max_thrust: 3 N: below the own weight of drone 'weak' ..."."""
+    where = f"{scenario.source}: " if scenario.source else ""
+    for i, d in enumerate(scenario.drones):
         if d.max_thrust < d.mass * scenario.gravity:
-            return (f"{d.name}: max_thrust {d.max_thrust:g} N is below its own weight "
-                    f"{d.mass * scenario.gravity:.2f} N")
+            return (f"{where}drones[{i}].max_thrust: {d.max_thrust:g} N: below the own weight of drone "
+                    f"{d.name!r}, {d.mass * scenario.gravity:.2f} N (mass {d.mass:g} kg): it cannot hover")
     return None
 
 
@@ -170,7 +173,7 @@ def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: 
     names = {"start": "start", "goal": "goal", **(names or {})}
     problem = drone_problem(scenario)
     if problem:
-        raise Infeasible(f"drones: {problem}")
+        raise Infeasible(problem)
     problem = pose_problem(mech, start)
     if problem:
         raise Infeasible(f"{names['start']}: {_fmt(start)}: {problem}")

@@ -108,9 +108,26 @@ NORMAL_PROBE = 1e-4
 
 def _points_into(attachment: np.ndarray, normal: np.ndarray, polygons: List[np.ndarray]) -> bool:
     """Whether a unit normal at an attachment on the object's boundary points into the object: a
-    step of NORMAL_PROBE along it ends in one of the polygons, its boundary included (a hook on a
-    corner may take either face's normal, which runs along the other face)."""
-    return any(point_in_polygon(attachment + NORMAL_PROBE * normal, p, tol=1e-9) for p in polygons)
+    step of NORMAL_PROBE along it ends inside one of the polygons; at a corner, on its boundary
+    will do (a hook on a corner may take either face's normal, which runs along the other face),
+    on a face it will not (a normal along the face does not point into the object)."""
+    corner = any(float(np.hypot(*(p - attachment).T).min()) < 1e-6 for p in polygons)
+    return any(point_in_polygon(attachment + NORMAL_PROBE * normal, p, tol=1e-9 if corner else -1e-9)
+               for p in polygons)
+
+
+def _face_normal(attachment: np.ndarray, polygons: List[np.ndarray]) -> Optional[np.ndarray]:
+    """The inward unit normal of the face an attachment lies on (within 1e-6), None off every face."""
+    for p in polygons:
+        e = following(p) - p
+        r = attachment - p
+        t = np.clip(np.einsum("ij,ij->i", r, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+        gap = np.hypot(*(r - t[:, None] * e).T)
+        k = int(np.argmin(gap))
+        if gap[k] < 1e-6:
+            inward = np.array([-e[k, 1], e[k, 0]]) / float(np.hypot(*e[k]))  # left of a counter-clockwise edge
+            return inward if point_in_polygon(attachment + NORMAL_PROBE * inward, p, tol=-1e-9) else -inward
+    return None
 
 
 def scenario_dirs() -> List[str]:
@@ -683,9 +700,12 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             raise ScenarioError(f"{path}: {w}normal: {normal.tolist()!r}: must be non-zero")
         unit = normal / np.linalg.norm(normal)
         if not _points_into(att, unit, polygons):
-            hint = f"; did you mean {(0.0 - normal).tolist()!r}?" if _points_into(att, -unit, polygons) else ""
+            face = _face_normal(att, polygons)
+            hint = f"; did you mean {(0.0 - normal).tolist()!r}?" if _points_into(att, -unit, polygons) else \
+                (f"; the face it is on points in along {(np.round(face, 6) + 0.0).tolist()!r}" if face is not None else "")
+            given = "" if "normal" in merged else " (the default: none is given)"
             raise ScenarioError(
-                f"{path}: {w}normal: {normal.tolist()!r}: does not point into the object at its attachment "
+                f"{path}: {w}normal: {normal.tolist()!r}{given}: does not point into the object at its attachment "
                 f"{att.tolist()!r} (it must: the cable pulls away from it){hint}")
         drones.append(Drone(
             name=_get(merged, "name", str, dpath, dwhere),
