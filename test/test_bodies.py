@@ -203,6 +203,53 @@ def test_a_drone_does_not_pass_through_the_object_on_its_way(plank):
     assert not m.flight_ok(still, still, qa=q, qb=turned)
 
 
+LAMP = textwrap.dedent("""
+    name: lamp
+    environment:
+      name: lamp
+      shapes:
+        - {name: ground, friction: 0.5, vertices: [[-1, -1], [6, -1], [6, 0], [-1, 0]]}
+        - {name: lamp, friction: 0.5, vertices: [[1.45, 1.45], [1.65, 1.45], [1.65, 1.55], [1.45, 1.55]]}
+    object: square
+    drones:
+      - {name: d0, model: standard, attachment: [-0.5, 0.5]}
+      - {name: d1, model: standard, attachment: [0.5, 0.5]}
+    bounds: {x: [-1, 6], y: [0, 4]}
+    variants:
+      "1": {start: [2.0, 0.5, 0.0], goal: [2.3, 0.5, 0.0]}
+    """)
+
+
+def test_a_cable_does_not_sweep_through_a_shape_between_waypoints(tmp_path):
+    """A small block above the hook: the cable leans left of it at one waypoint and right of it at the
+    next, clear at both, while the drone flies over it; on the way the cable sweeps through the
+    block. The planner's flight test refuses it (with the object's poses) and the checker names
+    it; leaning left at both ends passes."""
+    path = tmp_path / "lamp.yaml"
+    path.write_text(LAMP)
+    sc = load_scenario(str(path), "1")
+    m = mc.Mechanics(sc)
+    q = np.array([2.0, 0.5, 0.0])  # hook d0 at (1.5, 1.0)
+    a = np.array([[0.9, 1.8], [2.5, 2.0]])  # d0's cable 1 m up-left of its hook, left of the lamp
+    b = np.array([[2.1, 1.8], [2.5, 2.0]])  # 1 m up-right: right of the lamp; the drone passes 0.25 m over it
+    for pos in (a, b):
+        assert m.bodies.placement_problem(q, q[:2] + np.array([[-0.5, 0.5], [0.5, 0.5]]), pos, [True, False]) is None
+    assert m.bodies.flight_problem(a, b) is None  # the drones alone fly clear
+    assert m.bodies.flight_problem(a, b, q, q) == "d0's cable sweeps through the environment on the way"
+    left = np.array([[0.95, 1.835], [2.5, 2.0]])
+    assert m.bodies.flight_problem(a, left, q, q) is None
+    r = api.plan(str(path), "1", seed=0, time_limit=30)
+    assert r.success and check_plan(r.document) == []
+    bad = copy.deepcopy(r.document)
+    w0, w1 = bad["waypoints"][0], bad["waypoints"][1]
+    hook = [next(np.asarray(c["point"]) for c in w["contacts"] if c["type"] == "attachment" and c["drone"] == 0)
+            for w in (w0, w1)]
+    w0["drone_positions"][0] = list(hook[0] + [-0.6, 0.8])
+    w1["drone_positions"][0] = list(hook[1] + [0.6, 0.8])
+    sweeps = [e for e in check_plan(bad) if "sweeps" in e]
+    assert len(sweeps) == 1 and sweeps[0].startswith("waypoint 0->1: d0's cable sweeps through lamp on the way")
+
+
 def test_the_flight_past_a_moving_object_is_never_passed_where_it_meets_it(plank):
     """Random straight flights past the plank while it moves along a constant body twist: wherever
     the flight test passes one, the drone's disc is clear of the object at 1000 poses along the
@@ -321,7 +368,8 @@ def test_checker_finds_a_drone_flying_through_a_shape_or_the_object_between_wayp
     a["drone_positions"] = [[1.5, 3.0], a["drone_positions"][1]]
     b["drone_positions"] = [[2.8, 3.0], b["drone_positions"][1]]
     errs = [e for e in check_plan(bad) if "on the way" in e]
-    assert errs == ["waypoint 0->1: d0 (radius 0.1) flies through wall on the way (its centre 0.150 m inside it)"]
+    assert errs == ["waypoint 0->1: d0 (radius 0.1) flies through wall on the way (its centre 0.150 m inside it)",
+                    "waypoint 0->1: d0's cable sweeps through wall on the way (0.150 m deep)"]
     bad = copy.deepcopy(doc)
     a, b = bad["waypoints"][0], bad["waypoints"][1]
     qa, qb = np.asarray(a["object_pose"]), np.asarray(b["object_pose"])

@@ -1,5 +1,6 @@
 """The default planner (report chapter 6): valid plans, bounded drone jumps, cheaper paths."""
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -684,7 +685,6 @@ def test_a_landing_whose_sliding_contact_leaves_its_surface_is_refused():
     user's world (test/data/shelf_lower.yaml, seed 2), a landing that went on with the slide down
     a bookcase's front face past its end (the corner 3 cm off the face) made a plan check_plan
     refuses; such a landing is refused, and the plan is valid."""
-    from pathlib import Path
     from uav_manip_planner.mechanics import Mechanics
     from uav_manip_planner.steering import _contacts_follow
     m = Mechanics(api.load_scenario("square_on_surface", "1"))
@@ -732,6 +732,28 @@ def test_a_landing_in_moves_may_first_lead_away_from_the_goal():
     near = next(i for i, x in enumerate(far) if x < 0.25)
     assert any(b > a for a, b in zip(far[near:], far[near + 1:]))
     assert d["stats"]["end_goal_distance"] < 0.01
+
+
+def test_no_motion_puts_a_corner_of_the_object_on_a_corner_of_the_world():
+    """A beam set onto a platform: no waypoint has a contact whose point is both a corner of the beam
+    and a corner of the platform (within KNIFE_EDGE): the motion stops before such a pose. Seed 0
+    reached one (the beam's corner 0.3 mm over the platform's, moving up and right) and flew
+    into the platform's side; it now flies to the goal."""
+    from uav_manip_planner.flight import fly
+    from uav_manip_planner.steering import KNIFE_EDGE
+    path = str(Path(__file__).parent / "data" / "beam_onto_platform.yaml")
+    doc = api.plan(path, "onto-platform", seed=0, time_limit=20).document
+    assert doc["success"] and check_plan(doc) == []
+    env = [np.asarray(e["vertices"], float) for e in doc["environment"]]
+    for w in doc["waypoints"]:
+        q = np.asarray(w["object_pose"], float)
+        corners = np.asarray(doc["object"]["polygons"][0], float) @ se2.rotation(q[2]).T + q[:2]
+        for c in w["contacts"]:
+            if c["type"] == "environment":
+                p = np.asarray(c["point"], float)
+                assert not (np.hypot(*(corners - p).T).min() <= KNIFE_EDGE and
+                            min(np.hypot(*(e - p).T).min() for e in env) <= KNIFE_EDGE), w["object_pose"]
+    assert fly(doc).goal_reached
 
 
 def test_a_shortcut_onto_the_pose_it_starts_from_is_no_motion():

@@ -108,6 +108,17 @@ def test_malformed_file_names_file_field_and_value(tmp_path, label, old, new, fi
     assert path in msg and field in msg and value in msg, msg
 
 
+def test_yes_no_on_off_are_words_not_booleans(tmp_path):
+    """YAML 1.2's booleans: only true and false. A variant named off is "off" (YAML 1.1 read it as False),
+    and a flag given as yes is refused as not true or false."""
+    text = GOOD.replace('"1": {start', 'off: {start')
+    sc = load_scenario(write(tmp_path, text), "off")
+    assert sc.variant == "off" and sc.require_contact is False
+    with pytest.raises(ScenarioError, match=r"variants\.off\.require_contact: 'yes': must be true or false"):
+        load_scenario(write(tmp_path, text.replace("goal: [2.0, 0.5, 0.0]}", "goal: [2.0, 0.5, 0.0], require_contact: yes}")),
+                      "off")
+
+
 def test_unknown_names_list_the_known_ones():
     with pytest.raises(ScenarioError, match="known: .*square_on_surface"):
         load_scenario("no_such_scenario", "1")

@@ -17,7 +17,8 @@ valid when
 and a straight flight of all drones at the same pace from one placement to
 the next keeps every two drones that far apart and every disc clear of the
 environment and of the object, which moves meanwhile along the constant
-body twist from its pose at one placement to the next (3.7)
+body twist from its pose at one placement to the next (3.7), and every
+cable (taken straight) sweeping no shape meanwhile
 (:meth:`Bodies.flight_problem`).
 
 Queries against the environment go through the shapes' bounding boxes first
@@ -38,6 +39,8 @@ from .scenario import HalfPlanes, Scenario
 
 #: A cable that runs inside a shape by less than this (m, perpendicular to the shape's faces) only touches it.
 CABLE_CLEARANCE = 1e-6
+#: m: a cable's sweep between two waypoints is tested at poses this far apart (Bodies.cable_sweep_clear).
+CABLE_SWEEP_STEP = 0.02
 #: Distances are compared with this slack (m): round-off of the placement (3.16).
 SPACING_TOL = 1e-9
 _FEW = 8  # up to this many shapes a loop over their boxes beats the grid
@@ -253,6 +256,7 @@ class Bodies:
     def __init__(self, scenario: Scenario):
         self.names = [d.name for d in scenario.drones]
         self.radii = np.array([d.radius for d in scenario.drones], float)
+        self.hooks = [(float(d.attachment[0]), float(d.attachment[1])) for d in scenario.drones]  # body frame
         self.env = shape_index([s.vertices for s in scenario.environment])
         self.env_names = [s.name for s in scenario.environment]
         self.obj = shape_index(scenario.obj.polygons)  # body frame
@@ -332,7 +336,42 @@ class Bodies:
                     return f"{self.names[j]} flies through {self.env_names[i]} on the way"
             if qa is not None and not self.flight_clear_of_object(j, pa, pb, qa, qb):
                 return f"{self.names[j]} flies through the object on the way"
+            if qa is not None and not self.cable_sweep_clear(j, pa, pb, qa, qb):
+                return f"{self.names[j]}'s cable sweeps through the environment on the way"
         return None
+
+    def cable_sweep_clear(self, j: int, pa, pb, qa, qb) -> bool:
+        """Drone j's cable, taken straight from its hook to the drone as at the waypoints, stays clear
+        of the environment (:meth:`cable_in_environment`) while the drone flies straight from pa to
+        pb and the object moves from qa to qb along the constant body twist (3.7): a shape it
+        would sweep across between two waypoints whose cables are both clear (a small block
+        between the hook's path and the drone's).
+
+        The hook runs along a circular arc within e = |omega| L / 8 of its chord, L = |v_xy| +
+        |omega| |c| its length (c the hook in the body frame); where no shape's box meets the box
+        of both cables grown by e, the sweep is clear at once; else the cable is tested at poses
+        CABLE_SWEEP_STEP apart along the longer of the two paths (a shape thinner than that in the
+        direction of the sweep may pass between two of them)."""
+        v = se2.body_velocity(qa, qb)
+        w, v_xy = abs(float(v[2])), math.hypot(v[0], v[1])
+        cx, cy = self.hooks[j]
+
+        def hook(q):
+            c, s = math.cos(q[2]), math.sin(q[2])
+            return q[0] + c * cx - s * cy, q[1] + s * cx + c * cy
+        ha, hb = hook(qa), hook(qb)
+        arc = v_xy + w * math.hypot(cx, cy)
+        e = w * arc / 8.0
+        xs, ys = (ha[0], hb[0], pa[0], pb[0]), (ha[1], hb[1], pa[1], pb[1])
+        if not self.env.near_indices(min(xs) - e, min(ys) - e, max(xs) + e, max(ys) + e):
+            return True
+        n = max(2, math.ceil(max(arc, math.hypot(pb[0] - pa[0], pb[1] - pa[1])) / CABLE_SWEEP_STEP))
+        for k in range(1, n):
+            t = k / n
+            if self.cable_in_environment(hook(se2.integrate(qa, v, t)),
+                                         (pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1]))):
+                return False
+        return True
 
     def flight_clear_of_object(self, j: int, pa, pb, qa, qb) -> bool:
         """Drone j's disc, flying straight from pa to pb while the object moves from qa to qb along

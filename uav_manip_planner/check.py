@@ -28,6 +28,7 @@ import numpy as np
 FORCE_TOL = 1e-5
 GEOM_TOL = 1e-6
 SUBSTEPS = 8
+CABLE_SWEEP_STEP = 0.01  # m: the cables' sweep between waypoints is sampled so finely
 DEFAULT_RADIUS = 0.1  # a drone without a radius in the document (plans written before drone bodies)
 
 
@@ -263,6 +264,37 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
 def _gap_words(gap: float) -> str:
     """A drone centre's least distance to a shape on its way, in words (negative: inside it)."""
     return f"its centre {-gap:.3f} m inside it" if gap < 0 else f"its centre {gap:.3f} m from it"
+
+
+def _check_cable_sweep(tag: str, a: dict, b: dict, drones: list, env: List[_Convex], env_names: list,
+                       boxes: _Boxes, max_pen: float) -> List[str]:
+    """Each cable, taken straight from its hook to its drone, sweeps through no environment shape while
+    the drone flies straight from waypoint a to b and the object moves along the constant body
+    twist (_interp): sampled so that neither the hook nor the drone moves more than CABLE_SWEEP_STEP
+    between two samples (no deeper than the hook itself is in a shape, as at a waypoint)."""
+    errs = []
+    qa, qb = np.asarray(a["object_pose"], float), np.asarray(b["object_pose"], float)
+    pa, pb = np.asarray(a["drone_positions"], float), np.asarray(b["drone_positions"], float)
+    poses = None
+    for j, d in enumerate(drones):
+        c = np.asarray(d["attachment"], float)
+        ha, hb = qa[:2] + _rot(qa[2]) @ c, qb[:2] + _rot(qb[2]) @ c
+        move = max(float(np.linalg.norm(hb - ha)) + abs(_log(qa, qb)[2]) * float(np.linalg.norm(c)),
+                   float(np.linalg.norm(pb[j] - pa[j])))
+        n = max(2, math.ceil(move / CABLE_SWEEP_STEP))
+        if poses is None or len(poses) != n - 1:
+            poses = [(k / n, _interp(qa, qb, k / n)) for k in range(1, n)]
+        hooks = [q[:2] + _rot(q[2]) @ c for _, q in poses]
+        tips = [pa[j] + t * (pb[j] - pa[j]) for t, _ in poses]
+        worst = {}
+        for i in boxes.near(hooks + tips + [ha, hb]):
+            for h, p in zip(hooks, tips):
+                depth = _segment_depth(h, p, env[i])
+                if depth > GEOM_TOL + min(max_pen, max(0.0, -_disc_distance(h, env[i]))):
+                    worst[i] = max(worst.get(i, 0.0), depth)
+        for i, depth in worst.items():
+            errs.append(f"{tag}: {d['name']}'s cable sweeps through {env_names[i]} on the way ({depth:.3f} m deep)")
+    return errs
 
 
 def _check_flight(tag: str, a: dict, b: dict, drones: list, env: List[_Convex], env_names: list, boxes: _Boxes,
@@ -527,6 +559,8 @@ def check_plan(doc: dict) -> List[str]:
         if k + 1 < len(wps):
             errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones, convex_env, env_names, boxes,
                                   body_polys, reach)
+            errs += _check_cable_sweep(f"{tag}->{k + 1}", w, wps[k + 1], drones, convex_env, env_names, boxes,
+                                       max_pen)
             q1 = np.asarray(wps[k + 1]["object_pose"], float)
             R1 = _rot(q1[2])
             for c in w["contacts"]:
@@ -585,7 +619,8 @@ def main(argv=None) -> int:
             unreadable += 1
             continue
         errs = check_plan(doc)
-        print(f"{path}: {'valid' if not errs else f'{len(errs)} violations'}")
+        failed = "" if doc.get("success") else f" (a failed plan, no waypoints to fly: {doc.get('reason')})"
+        print(f"{path}: {'valid' + failed if not errs else f'{len(errs)} violations'}")
         for e in errs:
             print(f"  {e}")
         bad += bool(errs)

@@ -59,6 +59,11 @@ _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
 _TOUCH = 1e-5
 _EVENT_BISECTIONS = 12  # halvings of a probe interval that finds a contact event
+#: m: a motion stops before a pose where a new contact puts a corner of the object this close to a corner
+#: of the environment (Steering._meets_on_corners): knife edge on knife edge, which way it goes on is a
+#: matter of millimetres the drones do not have (a beam's corner skimmed 0.3 mm over a platform's and
+#: snagged on it in flight).
+KNIFE_EDGE = 1e-3
 
 
 class Steering:
@@ -324,7 +329,7 @@ class Steering:
                 dt = event  # stop on the pose where the contact set changes (6.1)
             q_new = se2.integrate(st.q, v_o, dt)
             new_state = self.check_validity(q_new) if motion is None else self.check_pose(q_new)
-            if new_state is None:
+            if new_state is None or self._meets_on_corners(st, new_state):
                 break
             last_v = v_o
             step_len = length * dt
@@ -418,6 +423,21 @@ class Steering:
             lo = hi
         return None, True
 
+    def _meets_on_corners(self, old: PoseState, new: PoseState) -> bool:
+        """Whether a contact the new state has and the old one does not puts a corner of the object
+        on a corner of the environment: both within KNIFE_EDGE of the contact's point, and each a
+        convex corner of its whole (:func:`_free_corner`: not a vertex two abutting shapes share,
+        nor one on another shape's face, where the two meet in a notch)."""
+        bodies = self.mech.bodies
+        for c in new.env:
+            if any(_same_contact(o, old.q, c, new.q) for o in old.env):
+                continue
+            pw = new.q[:2] + se2.rotation(new.q[2]) @ c.point
+            if _free_corner(bodies.obj, [p for p in self.sc.obj.polygons], c.point) and \
+                    _free_corner(bodies.env, [e.vertices for e in self.sc.environment], pw):
+                return True
+        return False
+
     def _land(self, i_node: int, v) -> List[int]:
         """From the parent of node i_node, which the drones cannot hold, go on with the same motion
         to the next contact event (at most ``land_reach`` steps), and keep that pose when the drones
@@ -434,13 +454,21 @@ class Steering:
         if not _contacts_follow(st, node.modes, q, self.sc.max_penetration):
             return []  # a contact the motion keeps has left its surface on the way (slid off its end)
         landed = self.check_validity(q)
-        if landed is None or self.mech.static_hold(landed, node.drones.positions, self.opt.max_drone_jump,
+        if landed is None or self._meets_on_corners(st, landed) or self.mech.static_hold(landed, node.drones.positions, self.opt.max_drone_jump,
                                                    parent.pose) is None:
             return []
         length = self.twist_norm(v) * dt
         idx = self.add_node(Node(q, node.parent, node.modes, node.drones, node.forces,
                                  parent.cost + self.edge_cost(length, node.drones.thrusts), node.motion))
         return [] if idx is None else [idx]
+
+
+def _free_corner(index, polygons, p) -> bool:
+    """Whether point p is, within KNIFE_EDGE, a vertex of exactly one of the polygons (``index``: their
+    bodies.ShapeIndex) and within KNIFE_EDGE of no other: a corner of their union that stands free."""
+    near = index.near_indices(p[0] - KNIFE_EDGE, p[1] - KNIFE_EDGE, p[0] + KNIFE_EDGE, p[1] + KNIFE_EDGE)
+    at = [i for i in near if float(np.hypot(*(polygons[i] - p).T).min()) <= KNIFE_EDGE]
+    return len(at) == 1 and not any(index.planes[i].contains(p[0], p[1], KNIFE_EDGE) for i in near if i != at[0])
 
 
 def _contacts_follow(st: PoseState, modes: Sequence[str], q, tolerance: float) -> bool:
