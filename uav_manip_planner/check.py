@@ -7,7 +7,8 @@ lengths and directions, thrust and tilt limits, drone positions outside the
 environment and the object, the drone bodies (discs of their radius: clear of the
 environment, the object and each other, also along the straight flight of all
 drones from one waypoint to the next; taut cables neither crossing nor passing
-through the object or the environment), overlap depth (separating axes), and the motion
+through the object or the environment, no cable sweeping through the
+environment on the way), overlap depth (separating axes), and the motion
 between consecutive waypoints (fixed contacts stay, sliding ones slide the
 named way, to within max_penetration across the surface; no passing
 through anything). A quasi-dynamic waypoint (version 2) is checked against
@@ -275,13 +276,15 @@ def _check_cable_sweep(tag: str, a: dict, b: dict, drones: list, env: List[_Conv
     errs = []
     qa, qb = np.asarray(a["object_pose"], float), np.asarray(b["object_pose"], float)
     pa, pb = np.asarray(a["drone_positions"], float), np.asarray(b["drone_positions"], float)
+    twist = _log(qa, qb)
     poses = None
     for j, d in enumerate(drones):
         c = np.asarray(d["attachment"], float)
         ha, hb = qa[:2] + _rot(qa[2]) @ c, qb[:2] + _rot(qb[2]) @ c
-        move = max(float(np.linalg.norm(hb - ha)) + abs(_log(qa, qb)[2]) * float(np.linalg.norm(c)),
-                   float(np.linalg.norm(pb[j] - pa[j])))
-        n = max(2, math.ceil(move / CABLE_SWEEP_STEP))
+        arc = float(np.linalg.norm(twist[:2])) + abs(twist[2]) * float(np.linalg.norm(c))  # the hook's path length
+        if not boxes.near((ha, hb, pa[j], pb[j]), abs(twist[2]) * arc / 8.0):  # its arc's bow off the chord
+            continue
+        n = max(2, math.ceil(max(arc, float(np.linalg.norm(pb[j] - pa[j]))) / CABLE_SWEEP_STEP))
         if poses is None or len(poses) != n - 1:
             poses = [(k / n, _interp(qa, qb, k / n)) for k in range(1, n)]
         hooks = [q[:2] + _rot(q[2]) @ c for _, q in poses]
