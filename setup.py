@@ -15,6 +15,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/scenarios", sorted(glob("scenarios/*.yaml"))),
+        ("share/" + PACKAGE + "/scenarios/worlds", sorted(glob("scenarios/worlds/*.yaml"))),
         ("share/" + PACKAGE + "/config", sorted(glob("config/*.yaml")) + sorted(glob("config/*.json"))),
         ("share/" + PACKAGE + "/launch", sorted(glob("launch/*.launch.py"))),
     ],

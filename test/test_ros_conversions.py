@@ -228,6 +228,17 @@ def test_describe_request_is_exact():
         GetPlan.Request(tolerance=float("nan")))
 
 
+def test_describe_request_reads_the_tolerance_as_the_wire_does():
+    """The client's request holds the tolerance as a Python float (0.2), the node's as the float32 it
+    crossed the wire as (0.20000000298...): both describe alike, so a client finds its status."""
+    from nav_msgs.srv import GetPlan
+    start, goal = cv.pose_stamped_to_msg([0.5, 0.5, 0.0], "world"), cv.pose_stamped_to_msg([1.5, 0.5, -1.5708], "world")
+    sent = GetPlan.Request(start=start, goal=goal, tolerance=0.2)
+    received = GetPlan.Request(start=start, goal=goal, tolerance=float(np.float32(0.2)))
+    assert cv.describe_request(sent) == cv.describe_request(received)
+    assert cv.describe_request(sent) != cv.describe_request(GetPlan.Request(start=start, goal=goal, tolerance=0.25))
+
+
 def test_float32_tolerance_read_as_its_decimal():
     from uav_manip_planner.ros.planner_node import _tolerance
     assert _tolerance(float(np.float32(0.2))) == 0.2

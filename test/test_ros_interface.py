@@ -211,6 +211,16 @@ def test_launch_file_starts_the_installed_nodes_with_the_installed_config(ros_in
         assert overrides == want
 
 
+def test_every_scenario_file_is_installed(ros_install):
+    """colcon installs every scenario file of the source tree, each suite in its own folder (a node started
+    from the install finds the worlds beyond the report by name as the command line does)."""
+    src = REPO / "scenarios"
+    share = ros_install / "uav_manip_planner" / "share" / "uav_manip_planner" / "scenarios"
+    want = sorted(str(p.relative_to(src)) for p in src.rglob("*.yaml"))
+    assert any(w.startswith("worlds/") for w in want)
+    assert sorted(str(p.relative_to(share)) for p in share.rglob("*.yaml")) == want
+
+
 # --------------------------------------------------------------------------- live topics == recorded topics
 
 def test_live_topics_equal_the_topics_of_the_nodes_recording(ros_env, tmp_path):

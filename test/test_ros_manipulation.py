@@ -159,7 +159,7 @@ def test_service_answers_every_path_of_the_api_plan(planner, client, interfaces)
 def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces):
     Srv = interfaces["srv"]
     sc = api.load_scenario(SCENARIO, VARIANT)
-    cases = [({"planner": "fastest"}, "planner 'fastest'"), ({"seed": -5}, "seed -5"),
+    cases = [({"planner": "fastest"}, "planner 'fastest'"), ({"seed": -5}, "seed -5"), ({"seed": 2**32}, "seed 4294967296"),
              ({"time_limit": -1.0}, "time_limit -1.0"), ({"goal_radius": float("nan")}, "goal_radius nan")]
     for fields, words in cases:
         res = client.call(Srv, f"/manip_planner/{NAME}", _request(Srv.Request, sc.start, sc.goal, **fields))
@@ -226,6 +226,8 @@ def test_action_feedback_every_half_second_and_cancel_within_half_a_second(ros_e
         dt = time.monotonic() - t0
         assert dt < 0.5, dt
         assert res.status == GoalStatus.STATUS_CANCELED and res.result.error_code == Action.Result.CANCELLED
+        # the answer says how long the search ran and how far its tree got before the cancel
+        assert res.result.planning_time >= 1.0 and res.result.tree_nodes >= max(f.tree_nodes for f in got)
         # the worker is free again: a goal with a short time limit is searched and ends with NO_PLAN
         t0 = time.monotonic()
         quick = _wait(action.send_goal_async(_request(Action.Goal, sc.start, sc.goal, time_limit=0.5, seed=5)), 5.0)

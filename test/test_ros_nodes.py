@@ -41,7 +41,8 @@ REPO = FsPath(__file__).resolve().parents[1]
 PARAMS = REPO / "config" / "planner.yaml"
 SCENARIO, VARIANT, SEED = "square_with_single_drone", "4", 0   # plans in ~0.1 s
 # A request no plan meets but every check before the search passes: across the wall of walled.yaml
-# (taller than the bounds), so the search runs until its time limit (60 s in config/planner.yaml).
+# (too high for its drones to lift the square over), so the search runs until its time limit (60 s in
+# config/planner.yaml).
 WALLED = REPO / "test" / "data" / "walled.yaml"
 LONG_START, LONG_GOAL = (0.5, 0.5, 0.0), (4.5, 0.5, 0.0)
 QUICK_GOAL = (1.2, 0.5, 0.0)  # on the start's side of the wall: plans at once
@@ -101,6 +102,8 @@ class Client:
         assert self.client(srv_type, name).wait_for_service(timeout_sec=timeout), f"no service {name}"
 
     def call_async(self, srv_type, name, request):
+        """The request sent once the service is seen (a test run alone may come before the node is up)."""
+        self.wait_service(srv_type, name)
         return self.client(srv_type, name).call_async(request)
 
     def result(self, future, timeout):
@@ -375,11 +378,14 @@ def test_parameters_validated(planner, publisher, client):
     bad = [({"time_limit": -1.0}, "time_limit"), ({"time_limit": 0.0}, "time_limit"),
            ({"scenario": "no_such_scenario"}, "no_such_scenario"), ({"variant": "99"}, "99"),
            ({"planner": "fancy"}, "fancy"), ({"frame_id": ""}, "frame_id"), ({"waypoint_period": 0.0}, "waypoint"),
-           ({"goal_radius": -0.5}, "goal_radius"), ({"seed": -3}, "seed"), ({"seed": "three"}, "type")]
+           ({"goal_radius": -0.5}, "goal_radius"), ({"seed": -3}, "seed"), ({"seed": 2**32}, "seed"),
+           ({"seed": "three"}, "type")]
     for values, word in bad:
         (res,) = client.set_params(values)
         assert not res.successful and word in res.reason, (values, res.reason)
     assert client.get_params(["time_limit", "scenario"]) == {"time_limit": 60.0, "scenario": SCENARIO}
+    (res,) = client.set_params({"seed": 2**32 - 1}, atomic=True)   # the API's and the CLI's whole range
+    assert res.successful, res.reason
     (res,) = client.set_params({"seed": 0, "waypoint_period": 0.1}, atomic=True)
     assert res.successful, res.reason
     # the scenario publisher checks its parameters too
@@ -407,6 +413,40 @@ def test_record_dir_writes_one_file_per_request(planner, client, scenario, tmp_p
             assert SCENARIO in f.name and f.parent.name == f.stem
             assert sorted(p.name for p in f.parent.iterdir()) == [f.name, "metadata.yaml"]
     finally:
+        client.set_params({"record_dir": ""})
+
+
+def test_the_recorded_status_is_the_published_one(planner, client, scenario, tmp_path):
+    """A run's MCAP log records the very status ``~/status`` published for it (level, message, every key
+    and value), but for record_file, the log's own path, which only the live status can carry."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+    rec = tmp_path / "runs"
+    statuses = []
+    sub = client.node.create_subscription(DiagnosticStatus, f"{NODE}/status", statuses.append,
+                                          common.latched_qos(50))
+    (res,) = client.set_params({"record_dir": str(rec)})
+    assert res.successful, res.reason
+    try:
+        goal = scenario.goal + np.array([-0.25, 0.0, 0.0])
+        assert len(client.plan("plan", scenario.start, goal).poses) > 0
+        (f,) = rec.glob("*/*.mcap")
+        # The latched history holds earlier requests' statuses too: this run's is the one naming its log.
+        mine = lambda s: _status_values(s).get("record_file") == str(f)  # noqa: E731
+        client.spin_until(lambda: any(mine(s) for s in statuses), 5.0)
+        live = next(s for s in statuses if mine(s))
+        assert _status_values(live)["state"] == "done"
+        with open(f, "rb") as fh:
+            recorded = [deserialize_message(m.data, DiagnosticStatus)
+                        for _, ch, m in make_reader(fh).iter_messages() if ch.topic == f"{NODE}/status"]
+        assert len(recorded) == 1
+        (r,) = recorded
+        assert (r.level, r.name, r.message, r.hardware_id) == (live.level, live.name, live.message, live.hardware_id)
+        live_values = _status_values(live)
+        assert live_values.pop("record_file") == str(f)
+        assert _status_values(r) == live_values
+    finally:
+        client.node.destroy_subscription(sub)
         client.set_params({"record_dir": ""})
 
 

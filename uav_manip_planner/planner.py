@@ -419,7 +419,8 @@ class RRT:
                 path = self.improve_path(path, deadline)
         elif reason != "cancelled":  # what the search got to, for the user to judge the request by
             closest = [round(float(v), 3) for v in self.nodes[best_idx].pose]
-            reason += f"; the tree came within {best:.3f} of the goal (3.9), closest at {closest}"
+            reason += (f"; the tree came within {best:.3f} of the goal (pose distance, the report's (3.9)), "
+                       f"closest at {closest}")
         st = self.stats
         st.planning_time_s = time.perf_counter() - t0
         st.tree_nodes = len(self.nodes)

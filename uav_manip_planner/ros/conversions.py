@@ -180,11 +180,14 @@ def path_stamps_from_msg(msg: Path) -> List[int]:
 
 
 def describe_request(request) -> str:
-    """A GetPlan request as exact text (every field, floats by repr), to match a status to its request."""
+    """A GetPlan request as exact text (every field, floats by repr), to match a status to its request.
+    The tolerance is a float32 on the wire: it is written as the float32 it becomes, so that the
+    client's request (a Python float, 0.2) and the node's (0.20000000298023224) read alike."""
     def pose(ps) -> str:
         p, o = ps.pose.position, ps.pose.orientation
         return f"{ps.header.frame_id!r}:" + ",".join(repr(float(v)) for v in (p.x, p.y, p.z, o.x, o.y, o.z, o.w))
-    return f"start={pose(request.start)} goal={pose(request.goal)} tolerance={float(request.tolerance)!r}"
+    tolerance = float(np.float32(request.tolerance))
+    return f"start={pose(request.start)} goal={pose(request.goal)} tolerance={tolerance!r}"
 
 
 # --------------------------------------------------------------------------- polygons

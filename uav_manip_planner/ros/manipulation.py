@@ -108,8 +108,9 @@ class ManipulationServer:
             planner = request.planner or settings.planner
             common.api().planner_options(planner)
             seed = settings.seed if request.seed == -1 else int(request.seed)
-            if not 0 <= seed < 2**31:
-                raise ValueError(f"seed {request.seed}: must be in [0, 2^31) (-1: the node's seed parameter)")
+            if not 0 <= seed <= common.api().MAX_SEED:
+                raise ValueError(f"seed {request.seed}: must be in 0..{common.api().MAX_SEED} "
+                                 "(-1: the node's seed parameter)")
             limit = float(request.time_limit) or settings.time_limit
             if not (math.isfinite(limit) and 0.0 < limit <= MAX_TIME_LIMIT_S):
                 raise ValueError(f"time_limit {request.time_limit!r}: must be in (0, {MAX_TIME_LIMIT_S:g}] s "
@@ -140,22 +141,28 @@ class ManipulationServer:
             answer.error_code, answer.message = refusal
             return answer
         outcome = ticket.outcome
-        data = outcome.data if outcome is not None else {}
-        if outcome is None or outcome.state == "cancelled":
-            answer.error_code = Codes.CANCELLED
-            answer.message = outcome.reason if outcome is not None else "cancelled"
+        if outcome is None:
+            answer.error_code, answer.message = Codes.CANCELLED, "cancelled"
             return answer
-        if outcome.state != jobs.DONE or "document" not in data:
-            answer.error_code, answer.message = Codes.INTERNAL, outcome.reason
-            return answer
-        doc = data["document"]
-        stats = doc.get("stats", {})
-        answer.error_code = Codes.SUCCESS if outcome.success else Codes.NO_PLAN
-        answer.message = outcome.reason
+        data = outcome.data
+        doc = data.get("document") or (outcome.result.document if outcome.result is not None else {})
+        # a search's stats; a ticket cancelled while its search runs has the search's last progress
+        p = ticket.progress
+        stats = doc.get("stats") or ({} if p is None else {
+            "planning_time_s": p.elapsed_s, "tree_nodes": p.tree_nodes, "sampled_nodes": p.sampled_nodes,
+            "min_goal_distance": p.min_goal_distance})
         answer.planning_time = float(stats.get("planning_time_s", outcome.wall_time_s))
         answer.tree_nodes = int(stats.get("tree_nodes", 0))
         answer.sampled_nodes = int(stats.get("sampled_nodes", 0))
         answer.min_goal_distance = float(stats.get("min_goal_distance", math.nan))
+        answer.message = outcome.reason
+        if outcome.state == "cancelled":
+            answer.error_code = Codes.CANCELLED
+            return answer
+        if outcome.state != jobs.DONE or "document" not in data:
+            answer.error_code = Codes.INTERNAL
+            return answer
+        answer.error_code = Codes.SUCCESS if outcome.success else Codes.NO_PLAN
         answer.object_path = data["object_path"]
         drones = doc.get("drones", [])
         paths = data["drone_paths"]

@@ -49,7 +49,7 @@ from functools import partial
 from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
@@ -59,7 +59,7 @@ from rclpy.task import Future
 
 from .. import messages
 from . import common, conversions as cv, jobs
-from .topics import PlanTopics, to_ros
+from .topics import PlanTopics, from_dict, to_ros
 
 NODE_NAME = "uav_manip_planner"
 STATUS_DEPTH = 100  # statuses ~/status keeps for reliable delivery and late subscribers
@@ -95,7 +95,8 @@ def _descriptors() -> Dict[str, Any]:
             "an existing scenario; set together with 'variant' when the variant differs"),
         "variant": c.variant_descriptor(),
         "planner": c.string_descriptor("planner options by name", "one of: " + ", ".join(c.api().PLANNERS)),
-        "seed": c.integer_descriptor("random seed of the planner (same seed, same plan)", 0, 2**31 - 1),
+        "seed": c.integer_descriptor("random seed of the planner (same seed, same plan)", 0,
+                                   c.api().MAX_SEED),
         "time_limit": c.double_descriptor("planning time limit of one request, s", 0.0, 86400.0, "> 0"),
         "goal_radius": c.double_descriptor(
             "goal radius used when a request's tolerance is 0; 0 = the scenario variant's", 0.0,
@@ -213,8 +214,8 @@ class PlannerNode(Node):
         common.check_positive("time_limit", s.time_limit)
         common.check_positive("waypoint_period", s.waypoint_period)
         jobs.check_goal_radius("goal_radius", s.goal_radius, "the scenario's")
-        if s.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {s.seed}")
+        if not 0 <= s.seed <= common.api().MAX_SEED:
+            raise ValueError(f"seed must be in 0..{common.api().MAX_SEED}, got {s.seed}")
         if not 0 <= s.max_queued_requests <= MAX_QUEUED:
             raise ValueError(f"max_queued_requests must be in [0, {MAX_QUEUED}], got {s.max_queued_requests}")
         common.check_frame_id(s.frame_id)
@@ -293,9 +294,15 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------------ status
 
+    def _status(self, level: bytes, message: str, values: Dict[str, Any]) -> Dict[str, Any]:
+        """The node's DiagnosticStatus in the messages module's dict form: what ``~/status`` publishes
+        (:meth:`_publish_status`) and what a run's MCAP log records, from this one builder."""
+        return {"level": level[0] if isinstance(level, bytes) else int(level), "name": STATUS_NAME,
+                "message": message, "hardware_id": self._fqn,
+                "values": [{"key": str(k), "value": str(v)} for k, v in values.items()]}
+
     def _publish_status(self, level: bytes, message: str, values: Dict[str, Any]) -> None:
-        msg = DiagnosticStatus(level=level, name=STATUS_NAME, message=message, hardware_id=self._fqn,
-                               values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+        msg = from_dict(messages.DIAGNOSTIC_STATUS, self._status(level, message, values))
         try:
             self._status_pub.publish(msg)
         except Exception:  # noqa: BLE001 - the context may be shutting down
@@ -471,20 +478,21 @@ class PlannerNode(Node):
             "request": req.text,
         }
         level = OK if result.success else WARN
-        # every topic's message from one builder: published below, recorded in the MCAP, and the answer's paths
+        message = f"request {job.request_id}: {'plan found' if result.success else 'no plan'}: {result.reason}"
+        # every topic's message from one builder, the status included: published below, recorded in the
+        # MCAP, and the answer's paths (the log's own file, or why it failed, is added to the live status only)
         shown = dict(doc, waypoints=waypoints)
+        status = self._status(level, message, values)
         msgs = messages.plan_messages(shown, result.tree, step_s=s.waypoint_period, frame_id=s.frame_id,
-                                      start_ns=t0_ns, prefix=self._fqn)
+                                      start_ns=t0_ns, prefix=self._fqn, status=status)
         latched = {m.topic: m for m in msgs if m.time_ns == t0_ns}
         object_path = to_ros(latched[messages.topic(messages.OBJECT_PATH, self._fqn)])
         drone_paths = {tok: to_ros(latched[messages.drone_topic(tok, "path", self._fqn)]) for tok in tokens}
         if s.record_dir:
-            self._record(job, shown, result.tree, t0_ns, values)
+            self._record(job, shown, result.tree, t0_ns, values, status)
             if "record_error" in values:
                 level = WARN  # the plan stands; its log is missing
-        message = f"request {job.request_id}: {'plan found' if result.success else 'no plan'}: {result.reason}"
-        if "record_error" in values:
-            message += f" (MCAP log failed: {values['record_error']})"
+                message += f" (MCAP log failed: {values['record_error']})"
         line = f"{message} ({values['tree_nodes']} nodes, {len(waypoints)} waypoints, {wall:.2f} s)"
         # rclpy fixes a call site's severity at its first call: one site per severity
         if result.success:
@@ -498,14 +506,14 @@ class PlannerNode(Node):
                             messages=msgs, document=shown)
 
     def _record(self, job: "jobs.Job", document: Dict[str, Any], tree: Optional[Dict[str, Any]], t0_ns: int,
-                values: Dict[str, Any]) -> None:
-        """Write the run's bag (the messages just published); an error is reported in ``values``, never raised."""
+                values: Dict[str, Any], status: Dict[str, Any]) -> None:
+        """Write the run's bag (the messages just published, ``status`` the one ``~/status`` gets); an
+        error is reported in ``values``, never raised."""
         s = job.request.context["settings"]
         try:
             from .. import recorder  # noqa: WPS433 - optional at import time
             runs = recorder.RunRecorder(s.record_dir, step_s=s.waypoint_period, frame_id=s.frame_id,
                                         prefix=self._fqn)
-            status = messages.status_message(document, name=STATUS_NAME, values=values)
             values["record_file"] = runs.record(document, tree, job.request_id, start_ns=t0_ns, status=status)
         except Exception as exc:  # noqa: BLE001
             self.get_logger().error(f"request {job.request_id}: MCAP log failed: {exc}\n{traceback.format_exc()}")
