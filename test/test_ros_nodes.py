@@ -468,6 +468,15 @@ def test_plan_client_executable(ros_env, planner, planned, tmp_path):
                           text=True, timeout=60)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert "no plan" in proc.stdout and "start" in proc.stdout
+    # --scenario names the poses' world: the node's own says nothing, another one is warned of
+    exe = [str(ros_env["bin"] / "plan_client"), "--drones", "--scenario"]
+    own = subprocess.run(exe + [SCENARIO, "--variant", VARIANT], env=ros_env["env"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=60)
+    assert own.returncode == 0 and "warning" not in own.stderr, own.stdout + own.stderr
+    other = subprocess.run(exe + ["square_on_surface", "--variant", "1"], env=ros_env["env"], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=60)
+    assert "warning" in other.stderr and "square_on_surface variant 1" in other.stderr, other.stderr
+    assert f"{SCENARIO} variant {VARIANT}" in other.stderr
 
 
 def test_busy_node_answers_queues_and_stops_on_sigint(ros_env, client, tmp_path):

@@ -7,6 +7,8 @@
 Without ``--start``/``--goal`` the poses are the scenario variant's: the one
 given by ``--scenario``/``--variant``, or else the node's own ``scenario``
 and ``variant`` parameters (read through its ``get_parameters`` service). The
+node plans in its own world: a ``--scenario``/``--variant`` other than the
+node's gets a warning on stderr. The
 object path comes from ``<node>/plan``, each drone's from
 ``<node>/<drone>/plan`` with the same request (the node plans it once).
 
@@ -153,6 +155,8 @@ def _run(node: PlanClient, args: argparse.Namespace) -> int:
             name = params["scenario"]
             variant = variant or (str(params["variant"]) if params["variant"] is not None else None)
         scenario = common.api().load_scenario(name, variant or "1")
+        if args.scenario is not None:
+            _warn_other_world(node, scenario, args.timeout)
     start = args.start if args.start is not None else [float(v) for v in scenario.start]
     goal = args.goal if args.goal is not None else [float(v) for v in scenario.goal]
     req = GetPlan.Request(start=cv.pose_stamped_to_msg(start, args.frame_id),
@@ -192,6 +196,21 @@ def _run(node: PlanClient, args: argparse.Namespace) -> int:
         if args.out:
             print(f"written {args.out}")
     return 0 if object_path.poses else 2
+
+
+def _warn_other_world(node: "PlanClient", scenario, timeout: float) -> None:
+    """A warning on stderr when ``--scenario``/``--variant`` is not what the node plans in: the poses
+    are taken from that file, the plan is made in the node's own world."""
+    params = node.node_parameters(["scenario", "variant"], timeout=timeout)
+    theirs = (params.get("scenario"), str(params.get("variant")))
+    try:
+        same = common.api().load_scenario(*theirs).source == scenario.source and theirs[1] == scenario.variant
+    except Exception:  # noqa: BLE001 - a node's scenario file this machine cannot read: by its name
+        same = theirs[0] in (scenario.name, scenario.source) and theirs[1] == scenario.variant
+    if not same:
+        print(f"plan_client: warning: the start and goal are {scenario.name} variant {scenario.variant}'s, "
+              f"but {node.target} plans in its own scenario {theirs[0]} variant {theirs[1]} (set its "
+              "'scenario' and 'variant' parameters to plan in that world)", file=sys.stderr)
 
 
 if __name__ == "__main__":
