@@ -82,6 +82,7 @@ def test_progress_is_reported():
     seen = []
     api.plan("square_on_surface", "3", planner="report", progress=lambda n, s, d: seen.append((n, s, d)))
     assert seen and seen[-1][2] < 0.2 and all(a[0] <= b[0] for a, b in zip(seen, seen[1:]))
+    assert seen[0][1] == 1   # the first sample's tree at once (a client sees the search begin), then every 0.5 s
 
 
 def test_bad_requests_are_refused_with_the_reason():

@@ -383,7 +383,7 @@ class RRT:
         best_idx = 0
         if self.is_goal(0):
             goals.append(0)
-        last_report = 0.0
+        last_report = -math.inf  # the first iteration reports at once, then every 0.5 s
         after_goal = 0
         stop = {"reason": None}
 
