@@ -7,7 +7,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from uav_manip_planner import api, bodies, se2
+from uav_manip_planner import api, bodies, check, plan_io, se2
 from uav_manip_planner import mechanics as mc
 from uav_manip_planner.check import check_plan
 from uav_manip_planner.scenario import load_scenario
@@ -42,6 +42,17 @@ def test_radius_is_in_the_scenario_and_the_plan():
     assert all(d.radius == pytest.approx(0.1) for d in sc.drones)
     r = api.plan("square_with_single_drone", "4", seed=0, time_limit=30)
     assert [d["radius"] for d in r.document["drones"]] == [0.1]
+
+
+def test_a_plan_with_a_bodiless_drone_is_refused_by_name():
+    """A drone's radius of 0 (or less) in a plan document is named, not divided by."""
+    doc = api.plan("square_with_single_drone", "4", seed=0, time_limit=30).document
+    for bad in (0, -0.1, "0.1"):
+        doc = copy.deepcopy(doc)
+        doc["drones"][0]["radius"] = bad
+        errs = check_plan(doc)
+        assert errs == [f"drones[0] ({doc['drones'][0]['name']}): radius {bad!r}: a drone's body is a disc of "
+                        "positive radius"], errs
 
 
 def test_two_drones_hanging_side_by_side_are_refused(plank):
@@ -284,6 +295,56 @@ def test_the_flight_past_a_moving_object_is_never_passed_where_it_meets_it(plank
             refused += 1
             assert gap <= 0.1 + 0.01  # the sampling a quarter radius apart, not the chord bound
     assert passed > 50 and refused > 50
+
+
+def _checker_on_the_way(sc, a, b, qa, qb):
+    """What the independent checker finds on the flight from drone positions a to b while the object
+    moves from qa to qb (its flight and cable-sweep tests, as check_plan runs them)."""
+    env = [np.asarray(s.vertices, float) for s in sc.environment]
+    drones = plan_io.drone_entries(sc)
+    polys = [np.asarray(p, float) for p in sc.obj.polygons]
+    wa = {"drone_positions": np.asarray(a).tolist(), "object_pose": list(qa)}
+    wb = {"drone_positions": np.asarray(b).tolist(), "object_pose": list(qb)}
+    boxes, convex = check._Boxes(env), [check._Convex(e) for e in env]
+    reach = max(float(np.linalg.norm(p, axis=1).max()) for p in polys)
+    names = [s.name for s in sc.environment]
+    return (check._check_flight("w", wa, wb, drones, convex, names, boxes, [check._Convex(p) for p in polys], reach)
+            + check._check_cable_sweep("w", wa, wb, drones, convex, names, boxes, sc.max_penetration))
+
+
+def test_the_planner_passes_no_flight_the_checker_refuses(plank, tmp_path):
+    """Random flights past a moving plank and across a needle hanging by a hook, each drone clear of everything
+    at both ends: wherever the planner's flight test passes one, the checker (sampling as finely,
+    at the same poses) finds nothing on the way; and it refuses the ones the checker names."""
+    path = tmp_path / "needle.yaml"  # the lamp's block made a needle 8 mm wide: swept across between samples
+    path.write_text(LAMP.replace("[[1.45, 1.45], [1.65, 1.45], [1.65, 1.55], [1.45, 1.55]]",
+                                 "[[1.2, 1.25], [1.208, 1.25], [1.208, 1.8], [1.2, 1.8]]"))
+    lamp = load_scenario(str(path), "1")
+    rng = np.random.default_rng(3)
+    counts = {"passed": 0, "refused": 0}
+    for sc, around in ((plank, lambda: np.array([2.0, 1.0, rng.uniform(-0.5, 0.5)])),
+                       (lamp, lambda: np.array([2.0 + rng.uniform(-0.05, 0.05), 0.5, rng.uniform(-0.1, 0.1)]))):
+        m = mc.Mechanics(sc)
+        hooks = np.array([d.attachment for d in sc.drones])
+        for _ in range(400):
+            qa = around()
+            qb = qa + rng.normal(0.0, [0.05, 0.02, 0.15])
+            ends = []
+            for q in (qa, qb):  # taut cables in random directions above the hooks
+                world = q[:2] + hooks @ se2.rotation(q[2]).T
+                ang = rng.uniform(0.35, 2.8, len(hooks))
+                lengths = np.array([d.cable_length for d in sc.drones])
+                ends.append(world + lengths[:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1))
+            if any(m.bodies.placement_problem(q, q[:2] + hooks @ se2.rotation(q[2]).T, p, [True] * len(hooks))
+                   for q, p in zip((qa, qb), ends)):
+                continue
+            found = _checker_on_the_way(sc, ends[0], ends[1], qa, qb)
+            if m.bodies.flight_problem(ends[0], ends[1], qa, qb) is None:
+                counts["passed"] += 1
+                assert found == [], (sc.name, qa, qb, ends, found)
+            elif found:
+                counts["refused"] += 1
+    assert counts["passed"] > 50 and counts["refused"] > 20, counts
 
 
 def test_segment_inside_is_more_than_touching():

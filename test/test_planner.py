@@ -78,6 +78,15 @@ def test_a_search_that_runs_out_of_time_says_how_close_it_came_and_where():
     assert r.document["stats"]["min_goal_distance"] == pytest.approx(d.min())
 
 
+@pytest.mark.parametrize("scenario,variant", FAST + [("square_over_hill", "1"), ("square_over_bump", "1")])
+def test_the_closest_distance_is_over_every_node_of_the_tree(scenario, variant):
+    """A plan's min_goal_distance is the least distance (3.9) to the goal of any node of its tree, the
+    ones an extension adds on its way and the path improvement's too."""
+    r = planned(scenario, variant, "default")
+    d = se2.distances(np.array([n["pose"] for n in r.tree["nodes"]]), r.scenario.goal, r.document["request"]["w_r"])
+    assert r.success and r.document["stats"]["min_goal_distance"] == pytest.approx(d.min(), abs=1e-12)
+
+
 def test_progress_is_reported():
     seen = []
     api.plan("square_on_surface", "3", planner="report", progress=lambda n, s, d: seen.append((n, s, d)))

@@ -1,4 +1,5 @@
 import os
+import re
 import textwrap
 
 import numpy as np
@@ -82,6 +83,8 @@ BAD = [
      "variants", "the file has no variants"),
     ("cable within the radius", "cable_length: 1.0", "cable_length: 0.05", "drones[0].cable_length",
      "0.05: not longer than the drone's radius 0.1 m"),
+    ("bodiless drone", "attachment: [0.0, 0.5]}", "attachment: [0.0, 0.5], radius: 0}", "drones[0].radius",
+     "0: must be > 0"),
     ("goal out of bounds", "goal: [2.0, 0.5, 0.0]", "goal: [9.0, 0.5, 0.0]", "variants.1.goal",
      "outside the bounds (x in [-1.0, 5.0], y in [0.0, 3.0])"),
 ]
@@ -106,6 +109,21 @@ def test_malformed_file_names_file_field_and_value(tmp_path, label, old, new, fi
         load_scenario(path, "1")
     msg = str(e.value)
     assert path in msg and field in msg and value in msg, msg
+
+
+def test_a_hook_on_a_seam_between_the_objects_polygons_is_refused(tmp_path):
+    """A square made of two halves: a hook where they meet, its normal into the right half, would
+    have its cable pull through the left half. The same hook on the outside (the top's middle,
+    a corner of both halves) loads."""
+    halves = ("polygons: [[[-0.5, -0.5], [0.0, -0.5], [0.0, 0.5], [-0.5, 0.5]], "
+              "[[0.0, -0.5], [0.5, -0.5], [0.5, 0.5], [0.0, 0.5]]]")
+    text = GOOD.replace("polygons: [[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]]", halves)
+    assert load_scenario(write(tmp_path, text), "1").drones[0].attachment.tolist() == [0.0, 0.5]
+    seam = text.replace("attachment: [0.0, 0.5]}", "attachment: [0.0, 0.0], normal: [1.0, 0.0]}")
+    with pytest.raises(ScenarioError, match=re.escape(
+            "drones[0].attachment: [0.0, 0.0]: its cable, pulling along [-1.0, 0.0] (away from the normal), "
+            "runs into the object's polygons[0]")):
+        load_scenario(write(tmp_path, seam), "1")
 
 
 def test_yes_no_on_off_are_words_not_booleans(tmp_path):

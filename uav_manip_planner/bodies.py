@@ -39,8 +39,11 @@ from .scenario import HalfPlanes, Scenario
 
 #: A cable that runs inside a shape by less than this (m, perpendicular to the shape's faces) only touches it.
 CABLE_CLEARANCE = 1e-6
-#: m: a cable's sweep between two waypoints is tested at poses this far apart (Bodies.cable_sweep_clear).
-CABLE_SWEEP_STEP = 0.02
+#: m: a cable's sweep between two waypoints is tested at poses this far apart (Bodies.cable_sweep_clear);
+#: check.CABLE_SWEEP_STEP is the same, so that the planner tests every pose the checker does.
+CABLE_SWEEP_STEP = 0.01
+#: The least number of steps, a power of two, a flight past the object is sampled in (check.SUBSTEPS).
+FLIGHT_STEPS = 8
 #: Distances are compared with this slack (m): round-off of the placement (3.16).
 SPACING_TOL = 1e-9
 _FEW = 8  # up to this many shapes a loop over their boxes beats the grid
@@ -229,6 +232,14 @@ _INDEXES_MAX = 16
 _INDEXES_LOCK = threading.Lock()
 
 
+def flight_steps(length: float, radius: float) -> int:
+    """Into how many equal steps a drone's flight past the object, a curve of at most this length in
+    the object's frame, is cut: steps at most a quarter radius long, at least FLIGHT_STEPS, a power
+    of two; the checker's count (check._check_flight), so that the planner tests its poses."""
+    n = max(FLIGHT_STEPS, math.ceil(length / (0.25 * radius)))
+    return 1 << (n - 1).bit_length()
+
+
 def shape_index(polygons: Sequence[np.ndarray]) -> ShapeIndex:
     """The ShapeIndex of the polygons, one per set of polygons: once built, an index only reads its
     shapes (its memory of cell ranges is a dict, each of whose reads and writes is atomic), so
@@ -321,7 +332,7 @@ class Bodies:
         """Why the straight flight of every drone from positions a to b (the same pace) is not
         clear, or None: two drones closer than their bodies allow, a disc through an environment
         shape, or (with the object's poses qa at a and qb at b) through the object on its way
-        from qa to qb."""
+        from qa to qb, or a cable sweeping through a shape meanwhile (:meth:`cable_sweep_clear`)."""
         pair = closest_in_flight(a, b, self.radii)
         if pair is not None:
             i, j, d = pair
@@ -382,7 +393,8 @@ class Bodies:
         |v_xy| + 2 |u|) with B = |b(0)| + |v_xy| + |u| >= |b(t)|, and the curve stays within e =
         max |b''| / 8 of its chord. A chord clear of the object grown by the radius and e is clear;
         otherwise (the chord is the curve when omega = 0) the curve is sampled at most a quarter
-        radius apart (by its length, at most |omega| B + |v_xy| + |u|). A drone that stays beyond
+        radius apart (by its length, at most |omega| B + |v_xy| + |u|; :func:`flight_steps`, the
+        checker's samples). A drone that stays beyond
         the object's reach from its origin (|b(t)| >= (|b(0)| + |b(1)| - |v_xy| - |u|) / 2) is
         clear at once."""
         r = float(self.radii[j])
@@ -403,7 +415,7 @@ class Bodies:
             return True
         if w == 0.0:
             return False
-        n = max(2, math.ceil((w * big + v_xy + u) / (0.25 * r)))
+        n = flight_steps(w * big + v_xy + u, r)
         for k in range(1, n):
             t = k / n
             bx, by = body((pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])), se2.integrate(qa, v, t))

@@ -306,7 +306,8 @@ def _check_flight(tag: str, a: dict, b: dict, drones: list, env: List[_Convex], 
     and clear of the environment (``boxes``: its shapes' bounding boxes) and of the object (``body``:
     its polygons in its own frame, all within ``reach`` of its origin) on its way from a's pose to
     b's along the constant body twist (_interp): sampled at most a quarter radius apart along the
-    drone's path relative to the object, where it comes within reach of the origin."""
+    drone's path relative to the object, in a power of two of steps, at least SUBSTEPS (the
+    planner's bodies.flight_steps), where it comes within reach of the origin."""
     errs = []
     pa, pb = np.asarray(a["drone_positions"], float), np.asarray(b["drone_positions"], float)
     radius = [float(d.get("radius", DEFAULT_RADIUS)) for d in drones]
@@ -468,6 +469,11 @@ def check_plan(doc: dict) -> List[str]:
     g = doc["gravity"]
     obj = doc["object"]
     drones = doc["drones"]
+    bodiless = [f"drones[{j}] ({d['name']}): radius {d['radius']!r}: a drone's body is a disc of positive radius"
+                for j, d in enumerate(drones) if "radius" in d
+                and not (isinstance(d["radius"], (int, float)) and d["radius"] > 0)]
+    if bodiless:
+        return errs + bodiless  # the spacing and flight checks divide by it
     env = [np.asarray(e["vertices"], float) for e in doc["environment"]]
     boxes = _Boxes(env)
     convex_env = [_Convex(e) for e in env]

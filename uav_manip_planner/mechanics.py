@@ -614,8 +614,8 @@ class Mechanics:
     def flight_ok(self, a: np.ndarray, b: np.ndarray, max_jump: float = math.inf, qa=None, qb=None) -> bool:
         """The drones may fly straight from positions a to b between two waypoints: none moves more
         than max_jump, no two come closer than their bodies allow on the way, and none flies through
-        the environment, nor (given the object's poses qa at a and qb at b) through the object
-        (bodies.Bodies.flight_problem)."""
+        the environment, nor (given the object's poses qa at a and qb at b) through the object,
+        and no cable sweeps through the environment on the way (bodies.Bodies.flight_problem)."""
         return (max_jump == math.inf or drone_jump(a, b) <= max_jump) and \
             self.bodies.flight_problem(a, b, qa, qb) is None
 

@@ -363,6 +363,17 @@ class RRT:
         the root). A flight from those drones to the next ones starts there."""
         return None if node.parent is None else self.nodes[node.parent].pose
 
+    def _closer(self, first: int, best: float, best_idx: int) -> Tuple[float, int]:
+        """The tree's closest node to the goal ((3.9)) and its distance, given the closest among the
+        nodes before ``first``: every node counts, also those an extension or the path's
+        improvement adds on the way."""
+        if first < len(self.nodes):
+            d = se2.distances(self.poses[first:], self.goal, self.opt.w_r)
+            k = int(np.argmin(d))
+            if d[k] < best:
+                return float(d[k]), first + k
+        return best, best_idx
+
     def run(self, time_limit: Optional[float] = None, progress: Optional[ProgressFn] = None,
             should_stop: Optional[Callable[[], bool]] = None, started: Optional[float] = None) -> TreeResult:
         """Algorithm 1's loop: expand until the goal is reached (and ``refine_iterations`` more, to
@@ -403,12 +414,11 @@ class RRT:
             elapsed = time.perf_counter() - t0
             q_rand = self.sample()
             self.stats.sampled_nodes += 1
+            seen = len(self.nodes)
             for idx in self.expand(q_rand, deadline):
-                d = se2.distance(self.nodes[idx].pose, self.goal, self.opt.w_r)
-                if d < best:
-                    best, best_idx = d, idx
                 if self.is_goal(idx):
                     goals.append(idx)
+            best, best_idx = self._closer(seen, best, best_idx)
             if progress is not None and (elapsed - last_report > 0.5 or goals):
                 last_report = elapsed
                 progress(len(self.nodes), self.stats.sampled_nodes, best)
@@ -416,7 +426,9 @@ class RRT:
         if goals:
             reason = "goal reached"
             if not stop["reason"]:
+                seen = len(self.nodes)
                 path = self.improve_path(path, deadline)
+                best, best_idx = self._closer(seen, best, best_idx)
         elif reason != "cancelled":  # what the search got to, for the user to judge the request by
             closest = [round(float(v), 3) for v in self.nodes[best_idx].pose]
             reason += (f"; the tree came within {best:.3f} of the goal (pose distance, the report's (3.9)), "

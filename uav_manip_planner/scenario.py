@@ -715,6 +715,12 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             raise ScenarioError(
                 f"{path}: {w}normal: {normal.tolist()!r}{given}: does not point into the object at its attachment "
                 f"{att.tolist()!r} (it must: the cable pulls away from it){hint}")
+        behind = [k for k, p in enumerate(polygons) if point_in_polygon(att - NORMAL_PROBE * unit, p, tol=-1e-9)]
+        if behind:  # on a seam between the object's polygons, not on its outside
+            raise ScenarioError(
+                f"{path}: {w}attachment: {att.tolist()!r}: its cable, pulling along {(0.0 - unit).tolist()!r} "
+                f"(away from the normal), runs into the object's polygons[{behind[0]}] (an attachment is on "
+                f"the object's outside, not on a seam between its polygons)")
         drones.append(Drone(
             name=_get(merged, "name", str, dpath, dwhere),
             mass=_number(merged, "mass", dpath, dwhere, lo=0.0),
@@ -722,7 +728,7 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             max_tilt=_number(merged, "max_tilt", dpath, dwhere, lo=0.0, lo_open=True),
             cable_length=_number(merged, "cable_length", dpath, dwhere, lo=0.0, lo_open=True),
             attachment=att, normal=normal / np.linalg.norm(normal),
-            radius=_number(merged, "radius", dpath, dwhere, lo=0.0, default=DRONE_RADIUS),
+            radius=_number(merged, "radius", dpath, dwhere, lo=0.0, lo_open=True, default=DRONE_RADIUS),
             max_speed=_number(merged, "max_speed", dpath, dwhere, lo=0.0, lo_open=True,
                               default=DEFAULT_DRONE_MAX_SPEED),
             max_acceleration=_number(merged, "max_acceleration", dpath, dwhere, lo=0.0, lo_open=True,
