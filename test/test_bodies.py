@@ -47,7 +47,7 @@ def test_radius_is_in_the_scenario_and_the_plan():
 def test_a_plan_with_a_bodiless_drone_is_refused_by_name():
     """A drone's radius of 0 (or less) in a plan document is named, not divided by."""
     doc = api.plan("square_with_single_drone", "4", seed=0, time_limit=30).document
-    for bad in (0, -0.1, "0.1"):
+    for bad in (0, -0.1, "0.1", True, float("nan")):
         doc = copy.deepcopy(doc)
         doc["drones"][0]["radius"] = bad
         errs = check_plan(doc)

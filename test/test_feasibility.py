@@ -51,11 +51,22 @@ def test_a_goal_no_mode_holds_is_refused_and_one_within_reach_is_not():
     api.check_request(sc, sc.start, nearly, sc.goal_radius)
 
 
-def test_a_drone_that_cannot_hover():
-    sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
-    sc.drones[1].max_thrust = 3.0
-    with pytest.raises(ValueError, match=r"square_on_surface\.yaml: drones\[1\]\.max_thrust: 3 N: below the own "
+def test_a_drone_that_cannot_hover_is_named_where_its_thrust_is_written(tmp_path):
+    """A 3 N drone of 0.5 kg: named by the scenario file's drone entry when its max_thrust is there,
+    by the drone model in the library beside the file when it takes the thrust from there."""
+    path = tmp_path / "weak.yaml"
+    text = open(load_scenario("square_on_surface", "1").source).read()
+    path.write_text(text.replace("{name: drone_1, model: standard,", "{name: drone_1, model: standard, max_thrust: 3,"))
+    sc = load_scenario(str(path), "1")
+    with pytest.raises(ValueError, match=rf"^{path}: drones\[1\]\.max_thrust: 3 N: below the own "
                                          r"weight of drone 'drone_1', 4\.91 N \(mass 0\.5 kg\): it cannot hover"):
+        api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+    (tmp_path / "library.yaml").write_text("drone_models:\n  weak: {mass: 0.5, max_thrust: 3.0, max_tilt: 0.7, "
+                                           "cable_length: 1.0}\n")
+    path.write_text(text.replace("{name: drone_1, model: standard,", "{name: drone_1, model: weak,"))
+    sc = load_scenario(str(path), "1")
+    with pytest.raises(ValueError, match=rf"^{tmp_path / 'library.yaml'}: drone_models\.weak\.max_thrust: 3 N: "
+                                         r"below the own weight of drone 'drone_1'"):
         api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
 
 

@@ -195,6 +195,12 @@ def test_a_scenario_anywhere_uses_the_package_library_and_its_own(tmp_path):
     path.write_text(body.replace("{OBJECT}", "no_such_object"))
     with pytest.raises(ScenarioError, match=r"no_such_object.*known: .*brick.*square"):
         load_scenario(str(path), "1")
+    path.write_text(body.replace("{OBJECT}", "square"))
+    (tmp_path / "library.yaml").write_text("drone_models:\n  standard: {mass: 0.7, max_thrust: 25.0, max_tilt: -0.6, "
+                                           "cable_length: 1.2}\n")
+    with pytest.raises(ScenarioError, match=rf"^{tmp_path / 'library.yaml'}: drone_models\.standard\.max_tilt: -0\.6: "
+                                            r"must be > 0"):  # named where it is written, not in the drone's entry
+        load_scenario(str(path), "1")
 
 
 @pytest.mark.parametrize("where,old,new", [

@@ -471,7 +471,8 @@ def check_plan(doc: dict) -> List[str]:
     drones = doc["drones"]
     bodiless = [f"drones[{j}] ({d['name']}): radius {d['radius']!r}: a drone's body is a disc of positive radius"
                 for j, d in enumerate(drones) if "radius" in d
-                and not (isinstance(d["radius"], (int, float)) and d["radius"] > 0)]
+                and not (isinstance(d["radius"], (int, float)) and not isinstance(d["radius"], bool)
+                         and d["radius"] > 0)]
     if bodiless:
         return errs + bodiless  # the spacing and flight checks divide by it
     env = [np.asarray(e["vertices"], float) for e in doc["environment"]]

@@ -62,12 +62,14 @@ def air_thrust_problem(scenario: Scenario) -> Optional[str]:
 
 def drone_problem(scenario: Scenario) -> Optional[str]:
     """Why some drone cannot even hover (its max_thrust below its own weight), or None: named as the
-    other refusals of a scenario file are, by the file and the field, e.g.
-    "x.yaml: drones[1].max_thrust: 3 N: below the own weight of drone 'weak' ..."."""
+    other refusals of a scenario file are, by the file and the field where it is written, e.g.
+    "x.yaml: drones[1].max_thrust: 3 N: below the own weight of drone 'weak' ..." (or the drone
+    model's "library.yaml: drone_models.weak.max_thrust" when the drone takes it from there)."""
     where = f"{scenario.source}: " if scenario.source else ""
     for i, d in enumerate(scenario.drones):
         if d.max_thrust < d.mass * scenario.gravity:
-            return (f"{where}drones[{i}].max_thrust: {d.max_thrust:g} N: below the own weight of drone "
+            field = d.written.get("max_thrust", f"{where}drones[{i}].max_thrust")
+            return (f"{field}: {d.max_thrust:g} N: below the own weight of drone "
                     f"{d.name!r}, {d.mass * scenario.gravity:.2f} N (mass {d.mass:g} kg): it cannot hover")
     return None
 

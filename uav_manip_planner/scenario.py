@@ -60,6 +60,8 @@ class Drone:
     radius: float = DRONE_RADIUS  # the drone's body: a disc that keeps clear of everything else
     max_speed: float = DEFAULT_DRONE_MAX_SPEED  # m/s, along the plan (timing.py)
     max_acceleration: float = DEFAULT_DRONE_MAX_ACCELERATION  # m/s^2
+    #: "FILE: drone_models.NAME.FIELD" of each field the drone takes from its model (refusals name it)
+    written: Dict[str, str] = field(default_factory=dict)
 
 
 @dataclass
@@ -685,15 +687,20 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             raise ScenarioError(f"{path}: drones[{i}]: {dd!r}: must be a mapping")
         merged = dict(dd)
         dpath, dwhere = path, w
+        from_model: Dict[str, Tuple[str, str]] = {}  # field -> (file, prefix) of the model that gives it
         if "model" in dd:
             model = _get(dd, "model", str, path, w)
             if model not in models:
                 raise ScenarioError(f"{path}: {w}model: {model!r}: not defined in {lib_path} (drone_models; "
                                     f"known: {', '.join(sorted(models)) or 'none'})")
-            _known_fields(models[model], "drone", lib["sources"].get(("drone_models", model), lib_path),
-                          f"drone_models.{model}.")
+            model_src = (lib["sources"].get(("drone_models", model), lib_path), f"drone_models.{model}.")
+            _known_fields(models[model], "drone", *model_src)
             merged = {**models[model], **dd}
+            from_model = {k: model_src for k in models[model] if k not in dd}
         _known_fields(dd, "drone", path, w)
+
+        def number(key, **limits):  # a drone's number, named where it is written: the entry or its model
+            return _number(merged, key, *from_model.get(key, (path, w)), **limits)
         att = _vector(_get(merged, "attachment", list, dpath, dwhere), 2, dpath, dwhere + "attachment")
         if not any(point_in_polygon(att, p, tol=1e-6) for p in polygons):
             near = min((_closest_on_boundary(att, p) for p in polygons), key=lambda c: float(np.linalg.norm(c - att)))
@@ -723,20 +730,20 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
                 f"the object's outside, not on a seam between its polygons)")
         drones.append(Drone(
             name=_get(merged, "name", str, dpath, dwhere),
-            mass=_number(merged, "mass", dpath, dwhere, lo=0.0),
-            max_thrust=_number(merged, "max_thrust", dpath, dwhere, lo=0.0, lo_open=True),
-            max_tilt=_number(merged, "max_tilt", dpath, dwhere, lo=0.0, lo_open=True),
-            cable_length=_number(merged, "cable_length", dpath, dwhere, lo=0.0, lo_open=True),
+            mass=number("mass", lo=0.0),
+            max_thrust=number("max_thrust", lo=0.0, lo_open=True),
+            max_tilt=number("max_tilt", lo=0.0, lo_open=True),
+            cable_length=number("cable_length", lo=0.0, lo_open=True),
             attachment=att, normal=normal / np.linalg.norm(normal),
-            radius=_number(merged, "radius", dpath, dwhere, lo=0.0, lo_open=True, default=DRONE_RADIUS),
-            max_speed=_number(merged, "max_speed", dpath, dwhere, lo=0.0, lo_open=True,
-                              default=DEFAULT_DRONE_MAX_SPEED),
-            max_acceleration=_number(merged, "max_acceleration", dpath, dwhere, lo=0.0, lo_open=True,
-                                     default=DEFAULT_DRONE_MAX_ACCELERATION)))
+            radius=number("radius", lo=0.0, lo_open=True, default=DRONE_RADIUS),
+            max_speed=number("max_speed", lo=0.0, lo_open=True, default=DEFAULT_DRONE_MAX_SPEED),
+            max_acceleration=number("max_acceleration", lo=0.0, lo_open=True, default=DEFAULT_DRONE_MAX_ACCELERATION),
+            written={k: f"{f}: {prefix}{k}" for k, (f, prefix) in from_model.items()}))
         d = drones[-1]
         if d.cable_length <= d.radius:
             raise ScenarioError(
-                f"{path}: {w}cable_length: {d.cable_length:g}: not longer than the drone's radius {d.radius:g} m: "
+                f"{d.written.get('cable_length', path + ': ' + w + 'cable_length')}: {d.cable_length:g}: not longer "
+                f"than the drone's radius {d.radius:g} m: "
                 f"its body would overlap the object at the hook wherever it flies (a cable must be longer "
                 f"than the radius; set cable_length or radius)")
     names = [d.name for d in drones]
