@@ -313,12 +313,14 @@ def _checker_on_the_way(sc, a, b, qa, qb):
 
 
 def test_the_planner_passes_no_flight_the_checker_refuses(plank, tmp_path):
-    """Random flights past a moving plank and across a needle hanging by a hook, each drone clear of everything
+    """Random flights past a moving plank and across a thin needle, each drone clear of everything
     at both ends: wherever the planner's flight test passes one, the checker (sampling as finely,
     at the same poses) finds nothing on the way; and it refuses the ones the checker names."""
-    path = tmp_path / "needle.yaml"  # the lamp's block made a needle 8 mm wide: swept across between samples
+    path = tmp_path / "needle.yaml"  # the lamp made a needle 6 mm thin lying along a cable from d0's hook: a cable
+    # sweeping across it at steps of 2 cm (the planner's before) can pass it between two samples
     path.write_text(LAMP.replace("[[1.45, 1.45], [1.65, 1.45], [1.65, 1.55], [1.45, 1.55]]",
-                                 "[[1.2, 1.25], [1.208, 1.25], [1.208, 1.8], [1.2, 1.8]]"))
+                                 "[[1.3155, 1.4104], [1.1698, 1.7287], [1.1644, 1.7262], [1.31, 1.4079]]")
+                    .replace("bounds:", "max_penetration: 0.002\nbounds:"))  # below half the needle's width
     lamp = load_scenario(str(path), "1")
     rng = np.random.default_rng(3)
     counts = {"passed": 0, "refused": 0}

@@ -43,6 +43,28 @@ def test_plan_writes_every_output_and_one_line(tmp_path):
     assert (out / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_world_without_shapes_plans_and_pictures_its_motion(tmp_path):
+    """A carry in empty space (environment: shapes: []): every output written, nothing said on stderr,
+    and the picture's view holds the object at every waypoint and every drone."""
+    from uav_manip_planner import plot
+    world = tmp_path / "void.yaml"
+    world.write_text(
+        "name: void\nenvironment: {name: nothing, shapes: []}\nobject: square\n"
+        "drones:\n  - {name: d0, model: standard, attachment: [-0.5, 0.5]}\n"
+        "  - {name: d1, model: standard, attachment: [0.5, 0.5]}\n"
+        "bounds: {x: [-1, 6], y: [-2, 4]}\nvariants:\n  \"1\": {start: [0.5, 0.5, 0.0], goal: [3.0, -1.0, 0.0]}\n")
+    out = tmp_path / "run"
+    p = run("uav-manip-plan", str(world), "--variant", "1", "--out", str(out))
+    assert p.returncode == 0 and "warning" not in p.stderr, p.stderr
+    assert sorted(f.name for f in out.iterdir()) == ["metadata.yaml", "plan.json", "plan.png", "run.mcap",
+                                                      "summary.txt", "tree.json"]
+    doc = json.loads((out / "plan.json").read_text())
+    (x0, x1), (y0, y1) = plot.view(doc)
+    for w in doc["waypoints"]:
+        pts = [w["object_pose"][:2]] + w["drone_positions"]
+        assert all(x0 < x < x1 and y0 < y < y1 for x, y in pts)
+
+
 def test_no_plan_exits_1_and_still_writes_the_plan(tmp_path):
     out = tmp_path / "fail"
     # the report's planner never leaves the start of this variant (its section 5.5.5)

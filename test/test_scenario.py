@@ -81,10 +81,23 @@ BAD = [
      "given twice in one mapping (first at line"),
     ("no variants", 'variants:\n  "1": {start: [0.5, 0.5, 0.0], goal: [2.0, 0.5, 0.0]}', "variants: {}",
      "variants", "the file has no variants"),
-    ("cable within the radius", "cable_length: 1.0", "cable_length: 0.05", "drones[0].cable_length",
-     "0.05: not longer than the drone's radius 0.1 m"),
+    ("cable within the radius", "cable_length: 1.0", "cable_length: 0.05", "drones[0]: cable_length 0.05 m",
+     "not longer than the radius 0.1 m: the drone's body would overlap the object"),
+    ("radius beyond the cable", "attachment: [0.0, 0.5]}", "attachment: [0.0, 0.5], radius: 3}",
+     "drones[0]: cable_length 1 m not longer than the radius 3 m", "set cable_length or radius"),
     ("bodiless drone", "attachment: [0.0, 0.5]}", "attachment: [0.0, 0.5], radius: 0}", "drones[0].radius",
      "0: must be > 0"),
+    ("no env mode", '"1": {start', '"1": {env_modes: [], start', "variants.1.env_modes", "[]: names no mode"),
+    ("no gravity", "bounds: {x", "gravity: 0\nbounds: {x", "gravity", "0.0: must be > 0"),
+    ("tilt past horizontal", "max_tilt: 0.7", "max_tilt: 2.0", "drones[0].max_tilt", "2: more than pi/2"),
+    ("penetration through a shape", "bounds: {x", "max_penetration: 0.6\nbounds: {x", "max_penetration",
+     "0.6: not below half the width of environment shape 'ground' (1 m wide)"),
+    ("overlapping polygons", "[[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]]",
+     "[[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]], [[0.3, -0.5], [0.9, -0.5], [0.9, 0.0], [0.3, 0.0]]]",
+     "object.polygons[1]", "overlaps polygons[0] by 0.2 m"),
+    ("polygons apart", "[[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]]",
+     "[[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]], [[0.6, -0.5], [0.9, -0.5], [0.9, 0.0], [0.6, 0.0]]]",
+     "object.polygons[1]", "touches none of polygons[0]"),
     ("goal out of bounds", "goal: [2.0, 0.5, 0.0]", "goal: [9.0, 0.5, 0.0]", "variants.1.goal",
      "outside the bounds (x in [-1.0, 5.0], y in [0.0, 3.0])"),
 ]
@@ -124,6 +137,16 @@ def test_a_hook_on_a_seam_between_the_objects_polygons_is_refused(tmp_path):
             "drones[0].attachment: [0.0, 0.0]: its cable, pulling along [-1.0, 0.0] (away from the normal), "
             "runs into the object's polygons[0]")):
         load_scenario(write(tmp_path, seam), "1")
+
+
+def test_numbers_with_an_exponent_are_numbers(tmp_path):
+    """YAML 1.2's floats: 1e0, 5E-1 and 2e+1 are numbers (YAML 1.1 reads an exponent without a dot or
+    its sign as a string); one too large to be finite is refused as such."""
+    text = GOOD.replace("  mass: 1.0\n", "  mass: 1e0\n").replace("friction: 0.5", "friction: 5E-1")
+    sc = load_scenario(write(tmp_path, text.replace("[5, -1], [5, 0]", "[5e0, -1], [5, 0]")), "1")
+    assert sc.obj.mass == 1.0 and sc.environment[0].friction == 0.5 and sc.environment[0].vertices[:, 0].max() == 5.0
+    with pytest.raises(ScenarioError, match=r"object\.mass: inf: must be finite"):
+        load_scenario(write(tmp_path, GOOD.replace("  mass: 1.0\n", "  mass: 1e999\n")), "1")
 
 
 def test_yes_no_on_off_are_words_not_booleans(tmp_path):

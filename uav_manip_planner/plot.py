@@ -13,6 +13,23 @@ def _object_outline(doc: dict, pose):
     return [np.asarray(p) @ r.T + np.asarray(pose[:2]) for p in doc["object"]["polygons"]]
 
 
+def view(doc: dict, tree: Optional[dict] = None, margin: float = 0.3):
+    """The picture's ((x0, x1), (y0, y1)): the environment's width and everything that moves (the object
+    at the start, the goal and every waypoint, the drones, the tree's poses) with a margin around it.
+    A world without shapes is the motion's."""
+    moving = [p for pose in [doc["request"]["start"], doc["request"]["goal"]] +
+              [w["object_pose"] for w in doc["waypoints"]] for p in _object_outline(doc, pose)]
+    moving += [np.asarray(w["drone_positions"], float).reshape(-1, 2) for w in doc["waypoints"]]
+    moving += [np.array([n["pose"][:2] for n in tree["nodes"]], float).reshape(-1, 2)] if tree else []
+    pts = np.vstack(moving)
+    lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+    shapes = [np.asarray(e["vertices"], float) for e in doc["environment"]]
+    if shapes:
+        env = np.vstack(shapes)
+        lo[0], hi[0] = min(lo[0], env[:, 0].min()), max(hi[0], env[:, 0].max())
+    return (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1]))
+
+
 def friction_color(mu: float, mu_max: float = 1.0):
     """Blue (slippery) to red (rough), as the report's rugged surface zones."""
     import matplotlib
@@ -76,9 +93,9 @@ def plot_plan(doc: dict, tree: Optional[dict], path: str, max_states: int = 8) -
                  f"{'solved' if doc['success'] else 'not solved'} in {s['planning_time_s']:.2f} s, "
                  f"{s['tree_nodes']} nodes, {s['path_nodes']} in path", fontsize=10)
     ax.set_aspect("equal")
-    allv = np.vstack([np.asarray(e["vertices"]) for e in doc["environment"]])
-    ax.set_xlim(allv[:, 0].min(), allv[:, 0].max())
-    ax.set_ylim(-0.6, max(4.0, (np.array([w["drone_positions"] for w in wps])[..., 1].max() + 0.3) if wps else 4.0))
+    (x0, x1), (y0, y1) = view(doc, tree)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     handles, labels = ax.get_legend_handles_labels()

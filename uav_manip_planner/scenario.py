@@ -364,6 +364,11 @@ _LimitedLoader.yaml_implicit_resolvers = {
     for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 _LimitedLoader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
                                      list("tTfF"))
+# Floats as YAML 1.2 has them too: an exponent without a dot or without its sign (1e-3, 1E2, 1.0e0),
+# which YAML 1.1 reads as strings (then refused as "must be a number").
+_LimitedLoader.add_implicit_resolver("tag:yaml.org,2002:float",
+                                     re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+                                     list("-+.0123456789"))
 
 
 def _expanded_size(root) -> int:
@@ -644,6 +649,75 @@ def _known_fields(d: dict, part: str, path: str, where: str) -> None:
             raise ScenarioError(f"{path}: {where}{key}: unknown field (known: {', '.join(FIELDS[part])})")
 
 
+def _overlap(a: np.ndarray, b: np.ndarray) -> float:
+    """How deep two convex polygons overlap (separating axes: the least overlap of their projections on
+    any edge normal of either); zero or less where they only touch or are apart."""
+    depth = math.inf
+    for poly in (a, b):
+        e = following(poly) - poly
+        n = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
+        pa, pb = a @ n.T, b @ n.T
+        depth = min(depth, float((np.minimum(pa.max(axis=0), pb.max(axis=0)) -
+                                  np.maximum(pa.min(axis=0), pb.min(axis=0))).min()))
+    return depth
+
+
+def _one_piece(polygons: List[np.ndarray], path: str, where: str) -> None:
+    """An object's polygons are one rigid piece: none overlaps another (its area, so its mass and its
+    inertia, would count twice), and each touches the rest (a vertex of one on another's boundary:
+    they share an edge or a part of one)."""
+    for i in range(len(polygons)):
+        for j in range(i):
+            depth = _overlap(polygons[i], polygons[j])
+            if depth > 1e-9:
+                raise ScenarioError(
+                    f"{path}: {where}polygons[{i}]: overlaps polygons[{j}] by {depth:.4g} m: the overlap would "
+                    f"count twice in the object's mass and inertia (cut the object into convex polygons that "
+                    f"only share edges)")
+    joined, todo = {0}, [0]
+    while todo:
+        i = todo.pop()
+        for j in range(len(polygons)):
+            if j not in joined and min(
+                    min(float(np.linalg.norm(_closest_on_boundary(v, polygons[k]) - v)) for v in polygons[m])
+                    for m, k in ((i, j), (j, i))) < 1e-6:
+                joined.add(j)
+                todo.append(j)
+    apart = [k for k in range(len(polygons)) if k not in joined]
+    if apart:
+        raise ScenarioError(
+            f"{path}: {where}polygons[{apart[0]}]: touches none of polygons[0] and those joined to it: an object "
+            f"is one rigid piece (its polygons share edges or parts of them)")
+
+
+def width(poly: np.ndarray) -> float:
+    """A convex polygon's width: its least extent across, the least over its edges of its farthest
+    vertex from the edge's line."""
+    e = following(poly) - poly
+    n = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
+    gaps = np.einsum("kj,ij->ik", n, poly) - np.einsum("kj,kj->k", n, poly)[None, :]  # vertex i from edge k's line
+    return float(np.abs(gaps).max(axis=0).min())
+
+
+def _penetration(data: dict, path: str, environment: list, obj: "ManipulableObject") -> float:
+    """The file's max_penetration (default 0.01 m), below half the width of every environment shape and
+    object polygon: deeper than that, a corner is nearer the far side of a shape than the side it
+    went in by, and the overlap depth (separating axes) would count it from there: a thin wall could
+    be passed through."""
+    depth = _number(data, "max_penetration", path, "", lo=0.0, default=0.01)
+    parts = [(f"environment shape {s.name!r}", s.vertices) for s in environment] + \
+        [(f"object.polygons[{k}]", p) for k, p in enumerate(obj.polygons)]
+    for label, poly in parts:
+        wide = width(poly)
+        if depth >= 0.5 * wide:
+            given = "" if "max_penetration" in data else " (the default: none is given)"
+            raise ScenarioError(
+                f"{path}: max_penetration: {depth:g}{given}: not below half the width of {label} ({wide:.4g} m "
+                f"wide): an overlap that deep is nearer its far side and would be measured from there, letting "
+                f"the object pass through it (set max_penetration below {0.5 * wide:.4g} m)")
+    return depth
+
+
 def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Scenario:
     _known_fields(data, "", path, "")
     name = _get(data, "name", str, path)
@@ -667,6 +741,7 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     if not polys:
         raise ScenarioError(f"{obj_path}: {obj_where}polygons: []: needs at least one polygon")
     polygons = [_polygon(p, obj_path, f"{obj_where}polygons[{i}]") for i, p in enumerate(polys)]
+    _one_piece(polygons, obj_path, obj_where)
     cas = [polygon_centroid_area(p) for p in polygons]
     total = sum(a for _, a in cas)
     com = sum(c * a for c, a in cas) / total
@@ -740,12 +815,18 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             max_acceleration=number("max_acceleration", lo=0.0, lo_open=True, default=DEFAULT_DRONE_MAX_ACCELERATION),
             written={k: f"{f}: {prefix}{k}" for k, (f, prefix) in from_model.items()}))
         d = drones[-1]
-        if d.cable_length <= d.radius:
+        if d.max_tilt > 0.5 * math.pi:
             raise ScenarioError(
-                f"{d.written.get('cable_length', path + ': ' + w + 'cable_length')}: {d.cable_length:g}: not longer "
-                f"than the drone's radius {d.radius:g} m: "
-                f"its body would overlap the object at the hook wherever it flies (a cable must be longer "
-                f"than the radius; set cable_length or radius)")
+                f"{d.written.get('max_tilt', path + ': ' + w + 'max_tilt')}: {d.max_tilt:g}: more than pi/2 "
+                f"(1.5708) rad: the tilt is the thrust's angle from vertical, and one past horizontal pulls "
+                f"the drone down")
+        if d.cable_length <= d.radius:
+            def given(key):  # where a value the refusal names comes from, when not from the entry itself
+                return f" ({d.written[key]})" if key in d.written else ""
+            raise ScenarioError(
+                f"{path}: {w[:-1]}: cable_length {d.cable_length:g} m{given('cable_length')} not longer than the "
+                f"radius {d.radius:g} m{given('radius')}: the drone's body would overlap the object at the hook "
+                f"wherever it flies (a cable must be longer than the radius; set cable_length or radius)")
     names = [d.name for d in drones]
     if len(set(names)) != len(names):
         raise ScenarioError(f"{path}: drones: {names!r}: drone names must be unique")
@@ -773,6 +854,9 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         raise ScenarioError(f"{path}: variants.{variant}: {v!r}: must be a mapping")
     _known_fields(v, "variant", path, w)
     env_modes = tuple(_get(v, "env_modes", list, path, w, default=list(ENV_MODES)))
+    if not env_modes:
+        raise ScenarioError(f"{path}: {w}env_modes: []: names no mode, so no contact could do anything (never "
+                            f"touching is [separate]; known: {', '.join(ENV_MODES)})")
     for m in env_modes:
         if m not in ENV_MODES:
             raise ScenarioError(f"{path}: {w}env_modes: {m!r}: unknown mode (known: {', '.join(ENV_MODES)})")
@@ -792,7 +876,7 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         start=start, goal=goal, bounds=bounds,
         goal_radius=_number(v, "goal_radius", path, w, lo=0.0, lo_open=True,
                             default=_number(data, "goal_radius", path, "", lo=0.0, lo_open=True, default=0.2)),
-        gravity=_number(data, "gravity", path, "", lo=0.0, default=9.81),
-        max_penetration=_number(data, "max_penetration", path, "", lo=0.0, default=0.01),
+        gravity=_number(data, "gravity", path, "", lo=0.0, lo_open=True, default=9.81),
+        max_penetration=_penetration(data, path, environment, obj),
         env_modes=env_modes, require_contact=_get(v, "require_contact", bool, path, w, default=False),
         expect=expect, source=path, options=dict(options))
