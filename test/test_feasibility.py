@@ -51,6 +51,22 @@ def test_a_goal_no_mode_holds_is_refused_and_one_within_reach_is_not():
     api.check_request(sc, sc.start, nearly, sc.goal_radius)
 
 
+def test_a_goal_in_the_table_with_held_poses_near_it_is_planned_and_noted():
+    """A goal 5 cm into the table: no plan ends there, but poses within its radius rest on the table;
+    the request is planned and the plan document (its request), the summary and the status say
+    why it ends away from the goal. A goal that is itself held has no note."""
+    r = api.plan("square_on_surface", "1", goal=[4.5, 0.45, 0.0], seed=0, time_limit=30)
+    note = ("goal: [4.5, 0.45, 0.0]: the object overlaps environment shape 'ground' by 0.0500 m (more than "
+            "0.01 m); the plan is to end at a pose within the goal radius 0.2 instead")
+    assert r.success and r.document["request"]["notes"] == [note]
+    assert r.document["stats"]["end_goal_distance"] >= 0.05 - 1e-9
+    from uav_manip_planner import messages, plan_io
+    assert f"note: {note}" in plan_io.summary_text(r.document).splitlines()
+    assert any(v["key"] == "request.notes" and note in v["value"] for v in messages.status_message(r.document)["values"])
+    sc = load_scenario("square_on_surface", "1")
+    assert api.check_request(sc, sc.start, sc.goal, sc.goal_radius) == []
+
+
 def test_a_drone_that_cannot_hover_is_named_where_its_thrust_is_written(tmp_path):
     """A 3 N drone of 0.5 kg: named by the scenario file's drone entry when its max_thrust is there,
     by the drone model in the library beside the file when it takes the thrust from there."""

@@ -87,13 +87,14 @@ CHECK_SHARE = 0.25
 
 def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics: Optional[Mechanics] = None,
                   options: Optional[PlannerOptions] = None, time_limit: Optional[float] = None,
-                  names: Optional[Dict[str, str]] = None) -> None:
+                  names: Optional[Dict[str, str]] = None) -> List[str]:
     """Raise ValueError naming the field, the value and the reason when a request cannot be planned,
     before any search (feasibility.py): start and goal finite, in the bounds, no overlap, each held
     motionless by some contact mode within the drone limits (the goal: some pose within the goal
     radius), the drones able to hover, and some motion of the planner (``options``, default: the
     default planner) leaving the start. Goal radius: finite and > 0. ``names``: what the messages
-    call the start and the goal (default "start" and "goal").
+    call the start and the goal (default "start" and "goal"). Returns notes on a request that can
+    be planned (a goal no plan can end at itself, where poses within its radius are held).
     """
     start, goal = _pose(start, "start"), _pose(goal, "goal")
     if not (isinstance(goal_radius, (int, float)) and math.isfinite(goal_radius) and goal_radius > 0):
@@ -104,7 +105,7 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
 
     def out_of_time() -> bool:
         return time.perf_counter() > end
-    feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r, out_of_time, names)
+    notes = feasibility.check(scenario, mech, start, goal, goal_radius, opts.w_r, out_of_time, names)
     # one step of each motion tells whether it leaves the start; the search goes further itself
     one_step = {"max_extension": opts.step, "goal_extension": opts.step} if opts.algorithm == "manifold" else {}
     probe = make_planner(scenario, opts.with_overrides(**one_step), start, goal, goal_radius, 0, mech)
@@ -112,6 +113,7 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
     problem = feasibility.motion_problem(probe, start, goal)
     if problem:
         raise feasibility.Infeasible(f"{(names or {}).get('start', 'start')}: {start.round(4).tolist()}: {problem}")
+    return notes
 
 
 def scenario_names(sc: Scenario, start_from_file: bool, goal_from_file: bool) -> Dict[str, str]:
@@ -151,11 +153,11 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     q1 = sc.goal if goal is None else _pose(goal, "goal")
     radius = sc.goal_radius if goal_radius is None else float(goal_radius)
     mech = mechanics_for(sc, opts)
-    check_request(sc, q0, q1, radius, mech, opts, time_limit, scenario_names(sc, start is None, goal is None))
+    notes = check_request(sc, q0, q1, radius, mech, opts, time_limit, scenario_names(sc, start is None, goal is None))
     rrt = make_planner(sc, opts, q0, q1, radius, int(seed), mech)
     result = rrt.run(time_limit=time_limit, progress=progress, should_stop=should_stop, started=started)
     waypoints = plan_io.build_waypoints(mech, result)
-    request = {"w_r": opts.w_r, "seed": int(seed), "time_limit": time_limit}
+    request = {"w_r": opts.w_r, "seed": int(seed), "time_limit": time_limit, **({"notes": notes} if notes else {})}
 
     def document(wps, extra):
         end = {"end_goal_distance": se2.distance(wps[-1]["object_pose"], q1, opts.w_r)} if wps else {}

@@ -186,6 +186,8 @@ def _main(argv: Optional[List[str]] = None) -> int:
         return _fail(e)
     if shown[0]:
         print(file=sys.stderr)
+    for note in result.document["request"].get("notes", []):
+        print(f"{PROG}: note: {note}", file=sys.stderr)
     status = 0 if result.success else 1
     try:
         api.write_outputs(result, out, record=not args.no_mcap)

@@ -153,11 +153,12 @@ def goal_candidates(mech: Mechanics, goal, radius: float, w_r: float) -> List[np
 
 
 def goal_problem(mech: Mechanics, goal, radius: float, w_r: float,
-                 out_of_time: Callable[[], bool] = lambda: False) -> Optional[str]:
-    """Why no plan can end within the goal radius: the goal's own problem when no pose near it is
-    held either; None when some pose there is a valid last waypoint, or when ``out_of_time()``
-    before every candidate was tried (undecided: the search will tell)."""
-    own = pose_problem(mech, goal)
+                 out_of_time: Callable[[], bool] = lambda: False, own: Optional[str] = None) -> Optional[str]:
+    """Why no plan can end within the goal radius: the goal's own problem (``own``, its pose_problem,
+    worked out when not given) when no pose near it is held either; None when some pose there is
+    a valid last waypoint, or when ``out_of_time()`` before every candidate was tried (undecided:
+    the search will tell)."""
+    own = pose_problem(mech, goal) if own is None else own
     if own is None:
         return None
     for q in goal_candidates(mech, goal, radius, w_r)[1:]:
@@ -167,11 +168,12 @@ def goal_problem(mech: Mechanics, goal, radius: float, w_r: float,
 
 
 def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: float = 1.0,
-          out_of_time: Callable[[], bool] = lambda: False, names: Optional[Dict[str, str]] = None) -> None:
+          out_of_time: Callable[[], bool] = lambda: False, names: Optional[Dict[str, str]] = None) -> List[str]:
     """Raise :class:`Infeasible` when the request has no plan for a reason found without searching
     (the goal's neighbourhood only as far as ``out_of_time`` lets it be tried). ``names``: what to
     call the start and the goal in the message (default "start", "goal"; api.plan names the
-    scenario file's fields for poses taken from it)."""
+    scenario file's fields for poses taken from it). Returns notes on a request that can be
+    planned: a goal that is no valid last waypoint itself, where poses within its radius are."""
     names = {"start": "start", "goal": "goal", **(names or {})}
     problem = drone_problem(scenario)
     if problem:
@@ -179,7 +181,8 @@ def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: 
     problem = pose_problem(mech, start)
     if problem:
         raise Infeasible(f"{names['start']}: {_fmt(start)}: {problem}")
-    problem = goal_problem(mech, goal, radius, w_r, out_of_time)
+    own = pose_problem(mech, goal)
+    problem = None if own is None else goal_problem(mech, goal, radius, w_r, out_of_time, own)
     if problem:
         raise Infeasible(f"{names['goal']}: {_fmt(goal)}: {problem}")
     walled = enclosed(scenario, start, goal, radius, w_r)
@@ -187,6 +190,8 @@ def check(scenario: Scenario, mech: Mechanics, start, goal, radius: float, w_r: 
         raise Infeasible(f"{names['goal']}: {_fmt(goal)}: walled off from the start: not even a disc of radius "
                          f"{walled:.3f} m inside the object gets from the start to within the goal radius "
                          f"{radius:g} of it between the environment's shapes (an opening that wide is needed)")
+    return [] if own is None else [f"{names['goal']}: {_fmt(goal)}: {own}; the plan is to end at a pose within "
+                                   f"the goal radius {radius:g} instead"]
 
 
 def motion_problem(planner, start, goal) -> Optional[str]:

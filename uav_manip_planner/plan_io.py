@@ -144,6 +144,7 @@ def summary_text(doc: dict) -> str:
         f"start: {doc['request']['start']}",
         f"goal: {doc['request']['goal']}  goal radius: {doc['request']['goal_radius']}",
         f"seed: {doc['request'].get('seed')}",
+        *(f"note: {n}" for n in doc["request"].get("notes", [])),
         f"success: {doc['success']}  ({doc['reason']})",
         f"planning time: {s['planning_time_s']:.3f} s",
         f"nodes in tree: {s['tree_nodes']}",
