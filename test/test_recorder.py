@@ -211,6 +211,23 @@ def _same(decoded: Any, expected: Any, where: str) -> None:
         assert decoded == expected, where
 
 
+def test_a_log_stamped_by_a_clock_now_decodes_exactly_in_foxglove(tmp_path, node_modules):
+    """A live node stamps its log with the clock's time, above 2^53 ns: Foxglove's parsers read every
+    message, and every stamp and log time comes back to the nanosecond."""
+    import time as _time
+    start = _time.time_ns() + 123  # not a round number: a float would lose its last digits
+    assert start > 2 ** 53
+    doc = handmade_document()
+    path = recorder.record_run(tmp_path / "now" / "run.mcap", doc, None, start_ns=start, step_s=STEP)
+    s = decode_with_foxglove(Path(path))
+    for topic, info in s["topics"].items():
+        if info["count"]:
+            assert info["first_log_time"] == start and info["log_times_increasing"] is True, topic
+            assert info["header_stamps_equal_log_times"] in (None, True), topic
+    assert [e["log_time"] for e in s["tf"]] == [start + wp_ns(doc, k) for k in range(len(doc["waypoints"]))]
+    assert [p["stamp"] for p in s["object_path"]] == [start + wp_ns(doc, k) for k in range(len(doc["waypoints"]))]
+
+
 def test_python_readers_rosbag2_metadata_and_poses(runs):
     for label, doc, tree, path in runs:
         header, summary, metadata, decoded = _decoded(path)

@@ -157,6 +157,15 @@ def test_service_answers_every_path_of_the_api_plan(planner, client, interfaces)
 
 
 def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces):
+    """Each bad request is answered BAD_REQUEST naming the field, and published on ~/status as the GetPlan
+    services' refusals are (ERROR, state rejected, service plan_manipulation, the reason); the same good
+    request twice is answered the second time from the cache, which ~/status says too."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from uav_manip_planner.ros import common
+    statuses = []
+    sub = client.node.create_subscription(DiagnosticStatus, "/manip_planner/status", statuses.append,
+                                          common.latched_qos(100))
     Srv = interfaces["srv"]
     sc = api.load_scenario(SCENARIO, VARIANT)
     cases = [({"planner": "fastest"}, "planner 'fastest'"), ({"seed": -5}, "seed -5"), ({"seed": 2**32}, "seed 4294967296"),
@@ -169,6 +178,24 @@ def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces
     bad.goal.pose.position.y = 0.3   # off the plane
     res = client.call(Srv, f"/manip_planner/{NAME}", bad)
     assert res.error_code == Srv.Response.BAD_REQUEST and "goal" in res.message and "plane" in res.message
+    sunk = _request(Srv.Request, sc.start, sc.goal)
+    sunk.start.pose.position.z = 0.3   # the plane's y: the square 0.2 m into the ground, named in plane terms
+    res = client.call(Srv, f"/manip_planner/{NAME}", sunk)
+    assert res.error_code == Srv.Response.BAD_REQUEST and "overlaps" in res.message, res.message
+    assert res.message.startswith("start (x, z, theta in the x-z plane): ["), res.message
+    for _ in range(2):
+        res = client.call(Srv, f"/manip_planner/{NAME}", _request(Srv.Request, sc.start, sc.goal, seed=7))
+    end = time.monotonic() + 5.0
+    while not any("answered from the plan" in st.message for st in statuses) and time.monotonic() < end:
+        time.sleep(0.01)
+    client.node.destroy_subscription(sub)
+    rejected = [{kv.key: kv.value for kv in st.values} for st in statuses if " rejected: " in st.message]
+    assert len(rejected) == len(cases) + 2, [st.message for st in statuses]
+    assert all(v["service"] == NAME and v["state"] == "rejected" and v["reason"] and v["request"].startswith(NAME)
+               for v in rejected)
+    assert all(st.level == DiagnosticStatus.ERROR for st in statuses if " rejected: " in st.message)
+    cached = [{kv.key: kv.value for kv in st.values} for st in statuses if "answered from the plan" in st.message]
+    assert len(cached) == 1 and cached[0]["service"] == NAME and cached[0]["state"] == "answered from cache"
 
 
 def test_two_clients_with_different_planners_get_their_own(ros_env, planner, interfaces):
@@ -199,13 +226,19 @@ def test_two_clients_with_different_planners_get_their_own(ros_env, planner, int
 
 def test_action_feedback_every_half_second_and_cancel_within_half_a_second(ros_env, tmp_path, interfaces):
     """A search with no plan (a wall): feedback at least 3 times in 1.6 s, with growing elapsed time; a cancel
-    ends the goal (CANCELED, error code CANCELLED) within 0.5 s; the node answers the next goal at once."""
+    ends the goal (CANCELED, error code CANCELLED) within 0.5 s and ~/status says so (not "planning" to
+    the end); the node answers the next goal at once."""
     from action_msgs.msg import GoalStatus
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from uav_manip_planner.ros import common
 
     Action = interfaces["action"]
     node = _node(ros_env, tmp_path, "walled_manip", str(WALLED), "1")
     c = Client(ros_env["domain"], "manipulation_cancel_client")
     try:
+        statuses = []
+        c.node.create_subscription(DiagnosticStatus, "/walled_manip/status", statuses.append, common.latched_qos(100))
         sc = api.load_scenario(str(WALLED), "1")
         action = c.action(Action, f"/walled_manip/{NAME}")
         feedback = []
@@ -228,6 +261,12 @@ def test_action_feedback_every_half_second_and_cancel_within_half_a_second(ros_e
         assert res.status == GoalStatus.STATUS_CANCELED and res.result.error_code == Action.Result.CANCELLED
         # the answer says how long the search ran and how far its tree got before the cancel
         assert res.result.planning_time >= 1.0 and res.result.tree_nodes >= max(f.tree_nodes for f in got)
+        end = time.monotonic() + 5.0
+        while not any("cancelled" in st.message for st in statuses) and time.monotonic() < end:
+            time.sleep(0.01)
+        last = statuses[-1]
+        assert "cancelled (cancelled: no request waits for it)" in last.message, [st.message for st in statuses]
+        assert last.level == DiagnosticStatus.WARN and {kv.key: kv.value for kv in last.values}["state"] == "cancelled"
         # the worker is free again: a goal with a short time limit is searched and ends with NO_PLAN
         t0 = time.monotonic()
         quick = _wait(action.send_goal_async(_request(Action.Goal, sc.start, sc.goal, time_limit=0.5, seed=5)), 5.0)

@@ -21,16 +21,15 @@ function fail(message) {
   process.exit(1);
 }
 
-function num(big) {
-  // Times here are below 2^53 ns (~104 days); keep them as exact numbers.
-  if (big > BigInt(Number.MAX_SAFE_INTEGER)) {
-    fail(`time ${big} does not fit a JSON number exactly`);
-  }
-  return Number(big);
+// Times are nanoseconds as BigInt (a clock's time now is above 2^53 ns), written into the JSON as
+// exact integer literals (toJson).
+function stampNs(stamp) {
+  return BigInt(stamp.sec) * 1000000000n + BigInt(stamp.nanosec);
 }
 
-function stampNs(stamp) {
-  return stamp.sec * 1e9 + stamp.nanosec;
+function toJson(value) {
+  return JSON.stringify(value, (_key, v) => (typeof v === "bigint" ? `__bigint__${v}` : v), 1)
+    .replace(/"__bigint__(-?[0-9]+)"/g, "$1");
 }
 
 async function main() {
@@ -72,7 +71,7 @@ async function main() {
       library: reader.header.library,
       compressions: [...new Set(reader.chunkIndexes.map((c) => c.compression))],
       chunk_count: reader.chunkIndexes.length,
-      statistics_message_count: reader.statistics ? num(reader.statistics.messageCount) : null,
+      statistics_message_count: reader.statistics ? Number(reader.statistics.messageCount) : null,
       metadata: {},
       topics: {},
       message_count: 0,
@@ -138,7 +137,7 @@ async function main() {
       if (messageReader.lastReadHadTrailingBytes()) {
         topic.trailing_bytes = true;
       }
-      const logTime = num(message.logTime);
+      const logTime = message.logTime;
       if (topic.last_log_time !== null && !(logTime > topic.last_log_time)) {
         topic.log_times_increasing = false;
       }
@@ -195,7 +194,7 @@ async function main() {
     if (summary.statistics_message_count !== null && summary.statistics_message_count !== summary.message_count) {
       fail(`statistics say ${summary.statistics_message_count} messages, read ${summary.message_count}`);
     }
-    process.stdout.write(JSON.stringify(summary, null, 1) + "\n");
+    process.stdout.write(toJson(summary) + "\n");
   } finally {
     await handle.close();
   }

@@ -179,15 +179,26 @@ def path_stamps_from_msg(msg: Path) -> List[int]:
     return [time_to_ns(ps.header.stamp) for ps in msg.poses]
 
 
+#: The fields of a plan request besides its poses, in the order a description lists them (GetPlan's
+#: tolerance, PlanManipulation's others).
+REQUEST_FIELDS = ("tolerance", "goal_radius", "planner", "seed", "time_limit")
+
+
 def describe_request(request) -> str:
-    """A GetPlan request as exact text (every field, floats by repr), to match a status to its request.
-    The tolerance is a float32 on the wire: it is written as the float32 it becomes, so that the
-    client's request (a Python float, 0.2) and the node's (0.20000000298023224) read alike."""
+    """A GetPlan or PlanManipulation request as exact text (every field, floats by repr), to match a
+    status to its request. GetPlan's tolerance is a float32 on the wire: it is written as the
+    float32 it becomes, so that the client's request (a Python float, 0.2) and the node's
+    (0.20000000298023224) read alike."""
     def pose(ps) -> str:
         p, o = ps.pose.position, ps.pose.orientation
         return f"{ps.header.frame_id!r}:" + ",".join(repr(float(v)) for v in (p.x, p.y, p.z, o.x, o.y, o.z, o.w))
-    tolerance = float(np.float32(request.tolerance))
-    return f"start={pose(request.start)} goal={pose(request.goal)} tolerance={tolerance!r}"
+    parts = [f"start={pose(request.start)}", f"goal={pose(request.goal)}"]
+    for name in REQUEST_FIELDS:
+        if hasattr(request, name):
+            value = getattr(request, name)
+            value = float(np.float32(value)) if name == "tolerance" else value
+            parts.append(f"{name}={value!r}")
+    return " ".join(parts)
 
 
 # --------------------------------------------------------------------------- polygons

@@ -95,6 +95,10 @@ def check_goal_radius(name: str, value: float, zero_means: str) -> None:
                          f"(0: {zero_means})")
 
 
+#: What a refusal calls the poses of a ROS request: they are in the plane's coordinates, not the message's 3D.
+PLANE_NAMES = {"start": "start (x, z, theta in the x-z plane)", "goal": "goal (x, z, theta in the x-z plane)"}
+
+
 def make_request(scenario, variant: str, planner: str, seed: int, time_limit: float, start, goal,
                  goal_radius: Optional[float], extra_key: Tuple = (), context: Any = None,
                  text: str = "") -> PlanRequest:
@@ -108,7 +112,8 @@ def make_request(scenario, variant: str, planner: str, seed: int, time_limit: fl
     goal_q = np.asarray(goal, dtype=float).reshape(-1)
     radius = goal_radius if goal_radius is not None else float(scenario.goal_radius)
     api.check_request(scenario, start_q, goal_q, radius,
-                      options=api.options_for(scenario, api.planner_options(planner)), time_limit=time_limit)
+                      options=api.options_for(scenario, api.planner_options(planner)), time_limit=time_limit,
+                      names=PLANE_NAMES)
     return PlanRequest(scenario, str(variant), planner, int(seed), float(time_limit), start_q, goal_q,
                        goal_radius, tuple(extra_key), context, text)
 

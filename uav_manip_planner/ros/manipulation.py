@@ -26,6 +26,7 @@ import traceback
 from dataclasses import dataclass, field
 from typing import Any, Dict, Optional, Tuple
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Path
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -100,6 +101,13 @@ class ManipulationServer:
         settings, scenario, tokens = node.plan_context()
         if node.jobs.stopped:
             return None, (Codes.CANCELLED, "node is shutting down")
+        request_id = node.jobs.next_request_id()
+        text = common.clip(f"{NAME} {cv.describe_request(request)}", 600)
+
+        def refuse(code: int, reason: str, state: str = "rejected"):  # logged and on ~/status, as ~/plan's
+            level = DiagnosticStatus.ERROR if state == "rejected" else DiagnosticStatus.WARN
+            node.reject(request_id, reason, settings.frame_id, NAME, level=level, state=state, request_text=text)
+            return None, (code, reason)
         try:
             for what, ps in (("start", request.start), ("goal", request.goal)):
                 common.check_request_frame(f"{what}.header.frame_id", ps.header.frame_id)
@@ -118,20 +126,20 @@ class ManipulationServer:
             radius = float(request.goal_radius)
             jobs.check_goal_radius("goal_radius", radius, "the node's goal_radius parameter")
             radius = radius if radius > 0 else (settings.goal_radius if settings.goal_radius > 0 else None)
-            text = common.clip(f"{NAME} start={start.tolist()} goal={goal.tolist()} goal_radius={radius} "
-                               f"planner={planner} seed={seed} time_limit={limit}", 600)
             job_request = jobs.make_request(
                 scenario, settings.variant, planner, seed, limit, start, goal, radius,
                 extra_key=(settings.frame_id, settings.waypoint_period),
                 context={"settings": settings, "drone_tokens": tokens}, text=text)
         except (ValueError, KeyError) as exc:
-            return None, (Codes.BAD_REQUEST, common.clip(str(exc).strip("'\""), 400))
+            return refuse(Codes.BAD_REQUEST, common.clip(str(exc).strip("'\""), 400))
         try:
-            return node.jobs.submit(job_request), None
+            ticket = node.jobs.submit(job_request, request_id)
         except jobs.Refused as exc:
-            code = Codes.BAD_REQUEST if exc.code == "bad_request" else (
-                Codes.CANCELLED if exc.code == "shutting_down" else Codes.BUSY)
-            return None, (code, exc.reason)
+            if exc.code == "bad_request":
+                return refuse(Codes.BAD_REQUEST, exc.reason)
+            return refuse(Codes.CANCELLED if exc.code == "shutting_down" else Codes.BUSY, exc.reason, "refused")
+        node.report_queued(ticket, text)
+        return ticket, None
 
     def _fill(self, answer, ticket=None, refusal: Optional[Tuple[int, str]] = None):
         """Fill a srv response or an action result from a finished ticket, or from a refusal."""
@@ -163,6 +171,7 @@ class ManipulationServer:
             answer.error_code = Codes.INTERNAL
             return answer
         answer.error_code = Codes.SUCCESS if outcome.success else Codes.NO_PLAN
+        self._node.report_answer(ticket, NAME)
         answer.object_path = data["object_path"]
         drones = doc.get("drones", [])
         paths = data["drone_paths"]

@@ -170,7 +170,8 @@ class PlannerNode(Node):
         self.get_logger().info(
             f"ready: scenario {scenario.name!r} variant {settings.variant!r}, drones "
             f"{[d.name for d in scenario.drones]}, services {self.resolve_service_name('~/plan')} and "
-            f"{[self.resolve_service_name(f'~/{t}/plan') for t in self._drone_tokens]}")
+            f"{[self.resolve_service_name(f'~/{t}/plan') for t in self._drone_tokens]}"
+            + (f", service and action {self._manipulation.name}" if self._manipulation is not None else ""))
 
     def _serve_manipulation(self):
         """The PlanManipulation service and action (:mod:`.manipulation`); None without ``uav_manip_msgs``."""
@@ -317,9 +318,11 @@ class PlannerNode(Node):
     def _empty_path(self, frame_id: str) -> Path:
         return Path(header=cv.header(frame_id, self._now_ns()))
 
-    def _reject(self, request_id: int, reason: str, frame_id: str, drone: Optional[str],
-                level: bytes = ERROR, state: str = "rejected", request_text: str = "",
-                retry_after_s: Optional[float] = None) -> Path:
+    def reject(self, request_id: int, reason: str, frame_id: str, drone: Optional[str],
+               level: bytes = ERROR, state: str = "rejected", request_text: str = "",
+               retry_after_s: Optional[float] = None) -> Path:
+        """Log and publish the refusal of a request (``drone``: which service, None for ``~/plan``),
+        for every service alike; the empty path a GetPlan answer then carries."""
         what = "rejected" if state == "rejected" else "refused"
         if self.jobs.stopped:
             return self._empty_path(frame_id)
@@ -375,7 +378,7 @@ class PlannerNode(Node):
             tokens = list(self._drone_tokens)
         frame = settings.frame_id
         text = common.clip(cv.describe_request(request), 600)
-        reject = partial(self._reject, request_id, frame_id=frame, drone=drone, request_text=text)
+        reject = partial(self.reject, request_id, frame_id=frame, drone=drone, request_text=text)
         if self.jobs.stopped:
             return None, reject("node is shutting down", level=WARN, state="refused")
         if drone is not None and drone not in tokens:
@@ -400,13 +403,17 @@ class PlannerNode(Node):
             state = "rejected" if exc.code == "bad_request" else "refused"
             return None, reject(exc.reason, level=WARN if state == "refused" else ERROR, state=state,
                                 retry_after_s=exc.retry_after_s)
-        if not ticket.from_cache and ticket.planned_by == request_id:
+        self.report_queued(ticket, text)
+        return ticket, None
+
+    def report_queued(self, ticket: "jobs.Ticket", text: str) -> None:
+        """Publish that a newly submitted request waits behind others (for every service alike)."""
+        if not ticket.from_cache and ticket.planned_by == ticket.request_id:
             position = ticket.position
             if position:
-                self._publish_status(OK, f"request {request_id} queued behind {position} request(s)",
-                                     {"request_id": request_id, "state": "queued", "position": position,
+                self._publish_status(OK, f"request {ticket.request_id} queued behind {position} request(s)",
+                                     {"request_id": ticket.request_id, "state": "queued", "position": position,
                                       "request": text})
-        return ticket, None
 
     def _reply(self, ticket: "jobs.Ticket", drone: Optional[str]) -> Path:
         """The path of ``drone`` (None: the object) from a ticket's outcome; a status unless this is
@@ -417,14 +424,23 @@ class PlannerNode(Node):
         if outcome is None or "object_path" not in data:
             return self._empty_path(frame)
         path = data["object_path"] if drone is None else data["drone_paths"].get(drone, Path())
-        if ticket.request_id != outcome.request_id and outcome.state == jobs.DONE:
-            values = dict(data.get("values", {}))
-            values.update(request_id=ticket.request_id, planned_by_request=outcome.request_id,
-                          service=drone or "plan", state="answered from cache",
-                          request=(ticket.job.request.text if ticket.job is not None else values.get("request", "")))
-            self._publish_status(data.get("level", OK), f"request {ticket.request_id}: answered from the plan "
-                                 f"of request {outcome.request_id}: {outcome.reason}", values)
+        self.report_answer(ticket, drone or "plan")
         return path
+
+    def report_answer(self, ticket: "jobs.Ticket", service: str) -> None:
+        """Publish the status of a request answered from another request's plan (the same request
+        planned once: joined or cached), for every service alike; the planned request's own status
+        is published when its search ends (:meth:`_job_finished`)."""
+        outcome = ticket.outcome
+        if outcome is None or ticket.request_id == outcome.request_id or outcome.state != jobs.DONE:
+            return
+        data = outcome.data
+        values = dict(data.get("values", {}))
+        values.update(request_id=ticket.request_id, planned_by_request=outcome.request_id, service=service,
+                      state="answered from cache",
+                      request=(ticket.job.request.text if ticket.job is not None else values.get("request", "")))
+        self._publish_status(data.get("level", OK), f"request {ticket.request_id}: answered from the plan "
+                             f"of request {outcome.request_id}: {outcome.reason}", values)
 
     # ------------------------------------------------------------------ planning (worker thread)
 
@@ -451,9 +467,15 @@ class PlannerNode(Node):
         req = job.request
         s, tokens = req.context["settings"], req.context["drone_tokens"]
         self._last_progress.pop(job.request_id, None)
-        if outcome.state == "cancelled":  # shutting down: the context may be gone, report on stderr only
-            sys.stderr.write(f"[{self._fqn}] request {job.request_id}: planning cancelled ({outcome.reason}) "
-                             f"after {outcome.wall_time_s:.2f} s\n")
+        if outcome.state == "cancelled":
+            if self.jobs.stopped:  # shutting down: the context may be gone, report on stderr only
+                sys.stderr.write(f"[{self._fqn}] request {job.request_id}: planning cancelled ({outcome.reason}) "
+                                 f"after {outcome.wall_time_s:.2f} s\n")
+                return
+            message = f"request {job.request_id}: cancelled ({outcome.reason}) after {outcome.wall_time_s:.2f} s"
+            self.get_logger().info(message)
+            self._publish_status(WARN, message, {"request_id": job.request_id, "state": "cancelled", "success": False,
+                                                 "reason": outcome.reason, "request": req.text})
             return
         if outcome.state in ("error", jobs.REJECTED):
             values = {"request_id": job.request_id, "state": outcome.state, "success": False,
@@ -493,7 +515,8 @@ class PlannerNode(Node):
             if "record_error" in values:
                 level = WARN  # the plan stands; its log is missing
                 message += f" (MCAP log failed: {values['record_error']})"
-        line = f"{message} ({values['tree_nodes']} nodes, {len(waypoints)} waypoints, {wall:.2f} s)"
+        line = (f"{message} ({values['tree_nodes']} nodes, {len(waypoints)} waypoints, search "
+                f"{values['planning_time_s']:.2f} s, whole request {wall:.2f} s)")
         # rclpy fixes a call site's severity at its first call: one site per severity
         if result.success:
             log.info(line)
