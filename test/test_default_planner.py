@@ -585,6 +585,45 @@ def test_a_carry_that_ends_above_a_resting_goal_lands_on_it():
     assert check_plan(landed) == []
 
 
+SLOT = """
+name: slot
+environment:
+  name: slot
+  shapes:
+    - {name: ground, friction: 0.5, vertices: [[-1.5, -1.0], [8.0, -1.0], [8.0, 0.0], [-1.5, 0.0]]}
+    - {name: left, friction: 0.5, vertices: [[-1.5, 0.0], [1.0, 0.0], [1.0, 0.4], [-1.5, 0.4]]}
+    - {name: middle, friction: 0.5, vertices: [[2.55, 0.0], [4.3, 0.0], [4.3, 0.4], [2.55, 0.4]]}
+object:
+  name: beam
+  mass: 1.5
+  friction: 0.8
+  polygons: [[[-0.75, -0.05], [0.75, -0.05], [0.75, 0.05], [-0.75, 0.05]]]
+drones:
+  - {name: d0, model: standard, attachment: [-0.6, 0.05]}
+  - {name: d1, model: standard, attachment: [0.0, 0.05]}
+  - {name: d2, model: standard, attachment: [0.6, 0.05]}
+bounds: {x: [-1.0, 7.5], y: [0.0, 4.0]}
+goal_radius: 0.1
+variants:
+  into: {start: [3.425, 0.45, 0.0], goal: [1.775, 0.05, 0.0]}
+"""
+
+
+def test_a_load_lowered_onto_its_goal_is_not_lifted_and_set_down_again(tmp_path):
+    """A beam lowered into a slot 5 cm wider than it: the descent stops at the floor's contact event,
+    1e-5 over the goal; that is a landing (within 1e-3), so the plan ends there, resting on the
+    floor, instead of lifting the beam a step and setting it down again onto the same 1e-5."""
+    path = tmp_path / "slot.yaml"
+    path.write_text(SLOT)
+    d = api.plan(str(path), "into", seed=0, time_limit=30).document
+    g = d["request"]["goal"]
+    dist = [se2.distance(w["object_pose"], g) for w in d["waypoints"]]
+    landed = next(i for i, x in enumerate(dist) if x < 1e-3)
+    assert landed == len(dist) - 1 and check_plan(d) == []
+    last = d["waypoints"][-1]["contacts"]
+    assert [c["mode"] for c in last if c["type"] == "environment"] == ["fixed", "fixed"]
+
+
 def test_the_landing_on_the_goal_goes_on_past_the_goal_radius():
     """square_over_hill 1, seed 0: the path enters the goal radius 0.175 from the goal, more than a
     step away; the landing takes two equal steps from there onto the goal pose, where the search

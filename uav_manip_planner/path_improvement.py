@@ -107,9 +107,12 @@ class PathImprovement:
         the goal; the radius is a tolerance, and a flown plan keeps it for its own error. Where no
         direct extension lands there, the path goes to the goal's pose one ``step`` higher and from
         there straight down onto the goal (a load set down from above: a plank pivoted on one block
-        is lifted level, then laid across both). Where neither lands, in moves (:meth:`_land_in_moves`)."""
+        is lifted level, then laid across both). Where neither lands, in moves (:meth:`_land_in_moves`).
+        A path whose last waypoint is within _GOAL_LANDING_TOL of the goal has landed (a contact
+        event found to 1e-5: a beam lowered into a slot stopped 8e-6 over its floor, then was lifted
+        a step and set down again to the same 1e-5)."""
         last = path[-1]
-        if deadline() or se2.distance(self.nodes[last].pose, self.goal, self.opt.w_r) < 1e-9:
+        if deadline() or se2.distance(self.nodes[last].pose, self.goal, self.opt.w_r) < _GOAL_LANDING_TOL:
             return path
         size = len(self.nodes)
         added = self.connect(last, self.goal, None)
