@@ -183,6 +183,9 @@ def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces
     res = client.call(Srv, f"/manip_planner/{NAME}", sunk)
     assert res.error_code == Srv.Response.BAD_REQUEST and "overlaps" in res.message, res.message
     assert res.message.startswith("start (x, z, theta in the x-z plane): ["), res.message
+    turned = sc.goal + np.array([0.0, 0.0, 0.15])  # one cable holds it level only: the level hang, 0.15 away
+    res = client.call(Srv, f"/manip_planner/{NAME}", _request(Srv.Request, sc.start, turned))
+    assert res.error_code == Srv.Response.SUCCESS, res.message
     for _ in range(2):
         res = client.call(Srv, f"/manip_planner/{NAME}", _request(Srv.Request, sc.start, sc.goal, seed=7))
     end = time.monotonic() + 5.0
@@ -194,6 +197,10 @@ def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces
     assert all(v["service"] == NAME and v["state"] == "rejected" and v["reason"] and v["request"].startswith(NAME)
                for v in rejected)
     assert all(st.level == DiagnosticStatus.ERROR for st in statuses if " rejected: " in st.message)
+    noted = [{kv.key: kv.value for kv in st.values} for st in statuses if "plan found" in st.message]
+    assert [v.get("notes", "") for v in noted][0].startswith("goal: ") and \
+        "the plan is to end at a pose within the goal radius" in noted[0]["notes"]
+    assert all("notes" not in v for v in noted[1:])
     cached = [{kv.key: kv.value for kv in st.values} for st in statuses if "answered from the plan" in st.message]
     assert len(cached) == 1 and cached[0]["service"] == NAME and cached[0]["state"] == "answered from cache"
 

@@ -499,6 +499,8 @@ class PlannerNode(Node):
             "planner": req.planner, "seed": req.seed, "goal_radius": req.effective_goal_radius,
             "request": req.text,
         }
+        if doc.get("request", {}).get("notes"):  # a goal planned to a pose within its radius instead (api.plan)
+            values["notes"] = " | ".join(doc["request"]["notes"])
         level = OK if result.success else WARN
         message = f"request {job.request_id}: {'plan found' if result.success else 'no plan'}: {result.reason}"
         # every topic's message from one builder, the status included: published below, recorded in the
