@@ -184,7 +184,8 @@ def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces
     assert res.error_code == Srv.Response.BAD_REQUEST and "overlaps" in res.message, res.message
     assert res.message.startswith("start (x, z, theta in the x-z plane): ["), res.message
     turned = sc.goal + np.array([0.0, 0.0, 0.15])  # one cable holds it level only: the level hang, 0.15 away
-    res = client.call(Srv, f"/manip_planner/{NAME}", _request(Srv.Request, sc.start, turned))
+    turned_request = _request(Srv.Request, sc.start, turned)
+    res = client.call(Srv, f"/manip_planner/{NAME}", turned_request)
     assert res.error_code == Srv.Response.SUCCESS, res.message
     for _ in range(2):
         res = client.call(Srv, f"/manip_planner/{NAME}", _request(Srv.Request, sc.start, sc.goal, seed=7))
@@ -197,10 +198,11 @@ def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces
     assert all(v["service"] == NAME and v["state"] == "rejected" and v["reason"] and v["request"].startswith(NAME)
                for v in rejected)
     assert all(st.level == DiagnosticStatus.ERROR for st in statuses if " rejected: " in st.message)
-    noted = [{kv.key: kv.value for kv in st.values} for st in statuses if "plan found" in st.message]
-    assert [v.get("notes", "") for v in noted][0].startswith("goal: ") and \
+    found = [{kv.key: kv.value for kv in st.values} for st in statuses if "plan found" in st.message]
+    noted = [v for v in found if "notes" in v]  # only the turned goal's (the status history has earlier plans)
+    assert len(noted) == 1 and noted[0]["request"] == f"{NAME} {cv.describe_request(turned_request)}", found
+    assert noted[0]["notes"].startswith("goal: ") and \
         "the plan is to end at a pose within the goal radius" in noted[0]["notes"]
-    assert all("notes" not in v for v in noted[1:])
     cached = [{kv.key: kv.value for kv in st.values} for st in statuses if "answered from the plan" in st.message]
     assert len(cached) == 1 and cached[0]["service"] == NAME and cached[0]["state"] == "answered from cache"
 
@@ -273,6 +275,8 @@ def test_action_feedback_every_half_second_and_cancel_within_half_a_second(ros_e
             time.sleep(0.01)
         last = statuses[-1]
         assert "cancelled (cancelled: no request waits for it)" in last.message, [st.message for st in statuses]
+        planning = [st for st in statuses if st.message.endswith(": planning")]  # names the request it plans
+        assert planning and {kv.key: kv.value for kv in planning[0].values}["request"].startswith(f"{NAME} start=")
         assert last.level == DiagnosticStatus.WARN and {kv.key: kv.value for kv in last.values}["state"] == "cancelled"
         # the worker is free again: a goal with a short time limit is searched and ends with NO_PLAN
         t0 = time.monotonic()

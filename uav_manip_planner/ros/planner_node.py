@@ -450,7 +450,7 @@ class PlannerNode(Node):
             f"request {job.request_id}: planning {r.scenario.name} variant {r.variant} from {r.start.tolist()} "
             f"to {r.goal.tolist()} (planner {r.planner}, seed {r.seed}, time limit {r.time_limit} s)")
         self._publish_status(OK, f"request {job.request_id}: planning",
-                             {"request_id": job.request_id, "state": "planning"})
+                             {"request_id": job.request_id, "state": "planning", "request": r.text})
         self._last_progress[job.request_id] = time.monotonic()
 
     def _job_progress(self, job: "jobs.Job", p: "jobs.Progress") -> None:
