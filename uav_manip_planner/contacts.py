@@ -29,7 +29,7 @@ from pymunk._chipmunk import lib as _cp
 
 from .memo import Memo
 from .bodies import shape_index
-from .scenario import Scenario, following
+from .scenario import Scenario, edge_normals, following, sat_depth
 from .se2 import rotation
 
 CONTACT_MARGIN = 0.005
@@ -244,23 +244,6 @@ class ContactDetector:
         environment again. The probe is 3 margins along the normal."""
         px, py = px + 3.0 * self.margin * nx, py + 3.0 * self.margin * ny
         return self._index.contains(px, py, 1e-9)
-
-
-def edge_normals(poly: np.ndarray) -> np.ndarray:
-    """Unit normals of a polygon's edges, (k, 2) (their sign follows the vertex order)."""
-    edges = following(poly) - poly
-    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    return normals / np.linalg.norm(normals, axis=1)[:, None]
-
-
-def sat_depth(a: np.ndarray, b: np.ndarray, axes: Optional[np.ndarray] = None) -> float:
-    """Penetration depth of two convex polygons (vertices (k, 2), either orientation): the least
-    overlap of their projections over the edge normals of both (separating axis theorem); negative
-    when an axis separates them. ``axes``: those normals, when the caller has them."""
-    if axes is None:
-        axes = np.vstack([edge_normals(a), edge_normals(b)])
-    pa, pb = a @ axes.T, b @ axes.T
-    return float(np.minimum(pa.max(axis=0) - pb.min(axis=0), pb.max(axis=0) - pa.min(axis=0)).min())
 
 
 def _upper_hull_at(pts: np.ndarray, x: float) -> Optional[float]:

@@ -649,17 +649,21 @@ def _known_fields(d: dict, part: str, path: str, where: str) -> None:
             raise ScenarioError(f"{path}: {where}{key}: unknown field (known: {', '.join(FIELDS[part])})")
 
 
-def _overlap(a: np.ndarray, b: np.ndarray) -> float:
-    """How deep two convex polygons overlap (separating axes: the least overlap of their projections on
-    any edge normal of either); zero or less where they only touch or are apart."""
-    depth = math.inf
-    for poly in (a, b):
-        e = following(poly) - poly
-        n = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
-        pa, pb = a @ n.T, b @ n.T
-        depth = min(depth, float((np.minimum(pa.max(axis=0), pb.max(axis=0)) -
-                                  np.maximum(pa.min(axis=0), pb.min(axis=0))).min()))
-    return depth
+def edge_normals(poly: np.ndarray) -> np.ndarray:
+    """Unit normals of a polygon's edges, (k, 2) (their sign follows the vertex order)."""
+    edges = following(poly) - poly
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+    return normals / np.linalg.norm(normals, axis=1)[:, None]
+
+
+def sat_depth(a: np.ndarray, b: np.ndarray, axes: Optional[np.ndarray] = None) -> float:
+    """Penetration depth of two convex polygons (vertices (k, 2), either orientation): the least
+    overlap of their projections over the edge normals of both (separating axis theorem); negative
+    when an axis separates them. ``axes``: those normals, when the caller has them."""
+    if axes is None:
+        axes = np.vstack([edge_normals(a), edge_normals(b)])
+    pa, pb = a @ axes.T, b @ axes.T
+    return float(np.minimum(pa.max(axis=0) - pb.min(axis=0), pb.max(axis=0) - pa.min(axis=0)).min())
 
 
 def _one_piece(polygons: List[np.ndarray], path: str, where: str) -> None:
@@ -668,7 +672,7 @@ def _one_piece(polygons: List[np.ndarray], path: str, where: str) -> None:
     they share an edge or a part of one)."""
     for i in range(len(polygons)):
         for j in range(i):
-            depth = _overlap(polygons[i], polygons[j])
+            depth = sat_depth(polygons[i], polygons[j])
             if depth > 1e-9:
                 raise ScenarioError(
                     f"{path}: {where}polygons[{i}]: overlaps polygons[{j}] by {depth:.4g} m: the overlap would "
@@ -693,9 +697,8 @@ def _one_piece(polygons: List[np.ndarray], path: str, where: str) -> None:
 def width(poly: np.ndarray) -> float:
     """A convex polygon's width: its least extent across, the least over its edges of its farthest
     vertex from the edge's line."""
-    e = following(poly) - poly
-    n = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
-    gaps = np.einsum("kj,ij->ik", n, poly) - np.einsum("kj,kj->k", n, poly)[None, :]  # vertex i from edge k's line
+    n = edge_normals(poly)
+    gaps = poly @ n.T - np.einsum("kj,kj->k", n, poly)[None, :]  # vertex i from edge k's line
     return float(np.abs(gaps).max(axis=0).min())
 
 
