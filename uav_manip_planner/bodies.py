@@ -337,6 +337,7 @@ class Bodies:
         if pair is not None:
             i, j, d = pair
             return f"{self.names[i]} and {self.names[j]} come {d:.3f} m close on the way"
+        twist = None if qa is None else se2.body_velocity(qa, qb)  # the object's, shared by the drones
         for j in range(len(a)):
             pa, pb = a[j], b[j]
             r = float(self.radii[j])
@@ -345,13 +346,13 @@ class Bodies:
             for i in self.env.near_indices(*box) if moves else ():
                 if segment_inside(self.env.planes[i], pa, pb, -r):
                     return f"{self.names[j]} flies through {self.env_names[i]} on the way"
-            if qa is not None and not self.flight_clear_of_object(j, pa, pb, qa, qb):
+            if qa is not None and not self.flight_clear_of_object(j, pa, pb, qa, qb, twist):
                 return f"{self.names[j]} flies through the object on the way"
-            if qa is not None and not self.cable_sweep_clear(j, pa, pb, qa, qb):
+            if qa is not None and not self.cable_sweep_clear(j, pa, pb, qa, qb, twist):
                 return f"{self.names[j]}'s cable sweeps through the environment on the way"
         return None
 
-    def cable_sweep_clear(self, j: int, pa, pb, qa, qb) -> bool:
+    def cable_sweep_clear(self, j: int, pa, pb, qa, qb, v=None) -> bool:
         """Drone j's cable, taken straight from its hook to the drone as at the waypoints, stays clear
         of the environment (:meth:`cable_in_environment`) while the drone flies straight from pa to
         pb and the object moves from qa to qb along the constant body twist (3.7): a shape it
@@ -362,8 +363,9 @@ class Bodies:
         |omega| |c| its length (c the hook in the body frame); where no shape's box meets the box
         of both cables grown by e, the sweep is clear at once; else the cable is tested at poses
         CABLE_SWEEP_STEP apart along the longer of the two paths (a shape thinner than that in the
-        direction of the sweep may pass between two of them)."""
-        v = se2.body_velocity(qa, qb)
+        direction of the sweep may pass between two of them). ``v``: the body twist from qa to qb,
+        when the caller has it."""
+        v = se2.body_velocity(qa, qb) if v is None else v
         w, v_xy = abs(float(v[2])), math.hypot(v[0], v[1])
         cx, cy = self.hooks[j]
 
@@ -384,7 +386,7 @@ class Bodies:
                 return False
         return True
 
-    def flight_clear_of_object(self, j: int, pa, pb, qa, qb) -> bool:
+    def flight_clear_of_object(self, j: int, pa, pb, qa, qb, v=None) -> bool:
         """Drone j's disc, flying straight from pa to pb while the object moves from qa to qb along
         the constant body twist v (3.7), stays clear of the object (world points and poses).
 
@@ -396,9 +398,9 @@ class Bodies:
         radius apart (by its length, at most |omega| B + |v_xy| + |u|; :func:`flight_steps`, the
         checker's samples). A drone that stays beyond
         the object's reach from its origin (|b(t)| >= (|b(0)| + |b(1)| - |v_xy| - |u|) / 2) is
-        clear at once."""
+        clear at once. ``v``: the body twist from qa to qb, when the caller has it."""
         r = float(self.radii[j])
-        v = se2.body_velocity(qa, qb)
+        v = se2.body_velocity(qa, qb) if v is None else v
         w, v_xy, u = abs(float(v[2])), math.hypot(v[0], v[1]), math.hypot(pb[0] - pa[0], pb[1] - pa[1])
 
         def body(p, q):

@@ -433,7 +433,7 @@ class Steering:
             if any(_same_contact(o, old.q, c, new.q) for o in old.env):
                 continue
             pw = new.q[:2] + se2.rotation(new.q[2]) @ c.point
-            if _free_corner(bodies.obj, [p for p in self.sc.obj.polygons], c.point) and \
+            if _free_corner(bodies.obj, self.sc.obj.polygons, c.point) and \
                     _free_corner(bodies.env, [e.vertices for e in self.sc.environment], pw):
                 return True
         return False
