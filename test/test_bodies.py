@@ -160,21 +160,29 @@ def test_flight_between_waypoints_keeps_the_bodies_apart(plank):
     assert bodies.closest_in_flight(a, a, m.bodies.radii) is None
 
 
-WALLED = textwrap.dedent("""
-    name: walled
-    environment:
-      name: wall
-      shapes:
-        - {name: ground, friction: 0.5, vertices: [[-1, -1], [6, -1], [6, 0], [-1, 0]]}
-        - {name: wall, friction: 0.5, vertices: [[2.0, 1.5], [2.3, 1.5], [2.3, 4.0], [2.0, 4.0]]}
-    object: square
-    drones:
-      - {name: d0, model: standard, attachment: [-0.5, 0.5]}
-      - {name: d1, model: standard, attachment: [0.5, 0.5]}
-    bounds: {x: [-1, 6], y: [0, 4]}
-    variants:
-      "1": {start: [0.5, 0.5, 0.0], goal: [4.0, 0.5, 0.0]}
-    """)
+def square_world(name: str, shape: str, goal: str, extra: str = "") -> str:
+    """A scenario file: the package's square, two drones at its top corners, a ground and one more
+    environment shape (``shape``: its vertices), the square resting at x 0.5 or 2.0 (``goal`` its
+    variant's start and goal); ``extra``: more top-level lines."""
+    return textwrap.dedent(f"""
+        name: {name}
+        environment:
+          name: {name}
+          shapes:
+            - {{name: ground, friction: 0.5, vertices: [[-1, -1], [6, -1], [6, 0], [-1, 0]]}}
+            - {{name: {name}, friction: 0.5, vertices: {shape}}}
+        object: square
+        drones:
+          - {{name: d0, model: standard, attachment: [-0.5, 0.5]}}
+          - {{name: d1, model: standard, attachment: [0.5, 0.5]}}
+        bounds: {{x: [-1, 6], y: [0, 4]}}
+        variants:
+          "1": {goal}
+        """) + extra
+
+
+WALLED = square_world("wall", "[[2.0, 1.5], [2.3, 1.5], [2.3, 4.0], [2.0, 4.0]]",
+                      "{start: [0.5, 0.5, 0.0], goal: [4.0, 0.5, 0.0]}")
 
 
 def test_a_drone_does_not_fly_through_a_shape_between_waypoints(tmp_path):
@@ -214,21 +222,8 @@ def test_a_drone_does_not_pass_through_the_object_on_its_way(plank):
     assert not m.flight_ok(still, still, qa=q, qb=turned)
 
 
-LAMP = textwrap.dedent("""
-    name: lamp
-    environment:
-      name: lamp
-      shapes:
-        - {name: ground, friction: 0.5, vertices: [[-1, -1], [6, -1], [6, 0], [-1, 0]]}
-        - {name: lamp, friction: 0.5, vertices: [[1.45, 1.45], [1.65, 1.45], [1.65, 1.55], [1.45, 1.55]]}
-    object: square
-    drones:
-      - {name: d0, model: standard, attachment: [-0.5, 0.5]}
-      - {name: d1, model: standard, attachment: [0.5, 0.5]}
-    bounds: {x: [-1, 6], y: [0, 4]}
-    variants:
-      "1": {start: [2.0, 0.5, 0.0], goal: [2.3, 0.5, 0.0]}
-    """)
+LAMP_START_GOAL = "{start: [2.0, 0.5, 0.0], goal: [2.3, 0.5, 0.0]}"
+LAMP = square_world("lamp", "[[1.45, 1.45], [1.65, 1.45], [1.65, 1.55], [1.45, 1.55]]", LAMP_START_GOAL)
 
 
 def test_a_cable_does_not_sweep_through_a_shape_between_waypoints(tmp_path):
@@ -318,9 +313,8 @@ def test_the_planner_passes_no_flight_the_checker_refuses(plank, tmp_path):
     at the same poses) finds nothing on the way; and it refuses the ones the checker names."""
     path = tmp_path / "needle.yaml"  # the lamp made a needle 6 mm thin lying along a cable from d0's hook: a cable
     # sweeping across it at steps of 2 cm (the planner's before) can pass it between two samples
-    path.write_text(LAMP.replace("[[1.45, 1.45], [1.65, 1.45], [1.65, 1.55], [1.45, 1.55]]",
-                                 "[[1.3155, 1.4104], [1.1698, 1.7287], [1.1644, 1.7262], [1.31, 1.4079]]")
-                    .replace("bounds:", "max_penetration: 0.002\nbounds:"))  # below half the needle's width
+    path.write_text(square_world("lamp", "[[1.3155, 1.4104], [1.1698, 1.7287], [1.1644, 1.7262], [1.31, 1.4079]]",
+                                 LAMP_START_GOAL, "max_penetration: 0.002\n"))  # below half the needle's width
     lamp = load_scenario(str(path), "1")
     rng = np.random.default_rng(3)
     counts = {"passed": 0, "refused": 0}
