@@ -509,3 +509,18 @@ def test_a_hook_on_the_corner_that_touches_a_wall_has_a_cable_clear_of_it(tmp_pa
     a = next(np.asarray(c["point"]) for c in w["contacts"] if c["type"] == "attachment" and c["drone"] == 1)
     w["drone_positions"][1] = list(a + [0.25, 0.9])  # d1 put over the wall: its cable through it
     assert any("d1's cable passes through wall" in e for e in check_plan(doc))
+
+
+def test_a_drone_that_is_not_clear_is_told_what_it_reaches_into():
+    """A refused placement names what the drone's body reaches into: the shape by its name, or the
+    object (a user's drone over a gap was told "inside the environment or the object" when it was
+    the object)."""
+    sc = load_scenario("square_on_surface", "1")
+    mech = mc.Mechanics(sc)
+    st = mech.state(sc.start)  # the square resting on the table at x = 0.5
+    thrust = np.array([0.0, 10.0])
+    for pos, what in (([0.5, -0.3], "environment shape 'ground'"), ([0.5, 0.8], "the object"),
+                      ([0.5, 1.05], "the object")):  # the last within the radius of the top face
+        why, over, _ = mech._limit_violation(0, sc.drones[0], np.array(pos), thrust, st.q)
+        assert not over and why.startswith(f"drone_0: position {pos}: its body (radius 0.1 m) reaches into {what}"), why
+    assert mech._limit_violation(0, sc.drones[0], np.array([0.5, 2.0]), thrust, st.q)[0] is None

@@ -137,6 +137,43 @@ def test_a_refused_request_leaves_no_folder_behind(tmp_path):
     assert p.returncode == 2 and out.is_dir()
 
 
+@pytest.mark.parametrize("name", ["../../escaped", "/tmp/absolute"])
+def test_the_default_results_folder_stays_under_results(tmp_path, name):
+    """The default --out folder is named after the scenario and variant, which a file may name
+    anything: a name with path separators or dots still names a folder in results/, not one
+    outside it."""
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    text = open(api.load_scenario("square_with_single_drone", "4").source).read()
+    (work / "world.yaml").write_text(text.replace("name: square_with_single_drone", f"name: {name}", 1))
+    p = subprocess.run([os.path.join(BIN, "uav-manip-plan"), "world.yaml", "--variant", "4", "--no-mcap"],
+                       capture_output=True, text=True, timeout=120, cwd=work)
+    assert p.returncode == 0, p.stderr
+    made = [f for f in tmp_path.rglob("plan.json")]
+    assert len(made) == 1 and made[0].parent.parent == work / "results", made
+    assert not os.path.exists("/tmp/absolute-4-default-0")
+
+
+def test_a_bug_in_the_search_is_an_internal_error_not_bad_input(tmp_path, monkeypatch, capsys):
+    """A ValueError out of numpy inside the search is the planner's bug: exit 3 and "internal error",
+    not exit 2 as if the user's input were wrong; a refusal of the input (InputError) stays exit 2."""
+    from uav_manip_planner import cli
+
+    def broken(*args, **kwargs):
+        raise ValueError("zero-size array to reduction operation maximum which has no identity")
+    monkeypatch.setattr(api, "plan", broken)
+    status = cli.main(["square_with_single_drone", "--variant", "4", "--out", str(tmp_path / "a"), "--no-mcap"])
+    err = capsys.readouterr().err
+    assert status == 3 and "internal error: ValueError: zero-size array" in err, err
+
+    def refused(*args, **kwargs):
+        raise api.InputError("goal: [1.0, 2.0, 0.0]: not held")
+    monkeypatch.setattr(api, "plan", refused)
+    status = cli.main(["square_with_single_drone", "--variant", "4", "--out", str(tmp_path / "b"), "--no-mcap"])
+    err = capsys.readouterr().err
+    assert status == 2 and "error: goal: [1.0, 2.0, 0.0]: not held" in err, err
+
+
 def test_the_checker_command_line(tmp_path):
     """python -m uav_manip_planner.check: usage without a plan, a readable error for a missing or foreign
     file (exit 2, the other plans still checked), exit 1 for violations, 0 when every plan is valid."""

@@ -154,3 +154,22 @@ def test_detectors_of_one_world_share_its_chipmunk_shapes_and_answer_as_their_ow
     assert moved.body is not a.body
     assert ground in {c.shape for c in a._detect(*q).contacts}
     assert ground not in {c.shape for c in moved._detect(*q).contacts}
+
+
+@pytest.mark.parametrize("short", [0.0049, 0.001, 1e-5])
+def test_a_corner_short_of_a_table_is_not_held_up_by_it(short):
+    """A square slid off one table towards another, level with both tops: its corner a few millimetres
+    short of the far table's corner is within the detection margin of it, and chipmunk gives that
+    pair the far top's normal; a support there would hold up a point with nothing under it. No
+    contact on the far table then, the near table's edge under the face kept (a cantilever, as
+    it is), and once the corner is over the far table, its contact there."""
+    sc = copy.deepcopy(load_scenario("square_on_surface", "1"))
+    sc.environment = [EnvironmentShape("near", 0.5, np.array([[-2.0, -1.0], [2.0, -1.0], [2.0, 0.0], [-2.0, 0.0]])),
+                      EnvironmentShape("far", 0.5, np.array([[2.6, -1.0], [6.0, -1.0], [6.0, 0.0], [2.6, 0.0]]))]
+    det = ContactDetector(sc)
+    x = 2.1 - short  # the square's right corner at 2.6 - short
+    cs = det.detect([x, 0.5, 0.0])
+    assert {sc.environment[c.shape].name for c in cs.contacts} == {"near"}
+    assert sorted(round(float(c.point[0]), 6) for c in cs.contacts) == pytest.approx([-0.5, 2.0 - x], abs=1e-6)
+    over = det.detect([2.1 + 0.01, 0.5, 0.0])  # the corner 1 cm over the far table
+    assert {sc.environment[c.shape].name for c in over.contacts} == {"near", "far"}

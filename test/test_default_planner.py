@@ -184,9 +184,11 @@ def test_effort_pass_lowers_effort_and_keeps_the_path():
     environment modes, a valid plan, drone jumps within the bound, less effort; on the rugged
     surface the second cable goes slack where the first can drag the square alone. (Without
     stable_slides: such a drag on one cable is not stable, and the default planner keeps both
-    cables taut there, test_stability.py.)"""
+    cables taut there, test_stability.py; and without lighten_jump: the one taut cable left
+    swings its drone further than that, test_the_effort_pass_keeps_drone_moves_that_fly.)"""
     docs = {flag: api.plan("slide_square_on_rugged_surface", "1-on-surface", seed=0,
-                           options=api.planner_options("default", lighten=flag, stable_slides=False)).document
+                           options=api.planner_options("default", lighten=flag, stable_slides=False,
+                                                       lighten_jump=0.0)).document
             for flag in (False, True)}
     plain, light = docs[False]["waypoints"], docs[True]["waypoints"]
     assert [w["object_pose"] for w in plain] == [w["object_pose"] for w in light]
@@ -198,6 +200,29 @@ def test_effort_pass_lowers_effort_and_keeps_the_path():
     slack = [(w, c["drone"]) for w in light for c in w["contacts"] if c["type"] == "attachment" and c["mode"] == "loose"]
     weight = [d["mass"] * docs[True]["gravity"] for d in docs[True]["drones"]]
     assert slack and all(np.allclose(w["thrusts"][j], [0.0, weight[j]], atol=1e-6) for w, j in slack)
+
+
+def test_the_effort_pass_keeps_drone_moves_that_fly():
+    """Tipping the square over its corner (square_on_surface 2): at the top of the tip the forces of
+    least thrust swing a cable from pulling forward to holding back, and an effort pass free to
+    move a drone up to max_drone_jump puts it on the other side of its hook from one waypoint to
+    the next; flown, the square falls on ahead of it. With lighten_jump the passes after the
+    search move no drone more than that where the search's own path did not, and the tip flies."""
+    from uav_manip_planner import flight
+
+    def moves(doc):  # per waypoint after the first: the largest drone move into it
+        pos = np.array([w["drone_positions"] for w in doc["waypoints"]])
+        return np.linalg.norm(np.diff(pos, axis=0), axis=2).max(axis=1)
+    plan = lambda **kw: api.plan("square_on_surface", "2", seed=0, smooth_drones=False,
+                                 options=api.planner_options("default", **kw)).document
+    searched, free, kept = plan(lighten=False), plan(lighten_jump=0.0), plan()
+    assert PLANNERS["default"].lighten_jump == 0.4
+    for doc in (free, kept):
+        assert [w["object_pose"] for w in doc["waypoints"]] == [w["object_pose"] for w in searched["waypoints"]]
+        assert check_plan(doc) == []
+    assert (moves(free) > np.maximum(0.4, moves(searched)) + 1e-9).any()  # the unbounded pass jumps
+    assert (moves(kept) <= np.maximum(0.4, moves(searched)) + 1e-9).all()
+    assert not flight.fly(free).success and flight.fly(kept).success
 
 
 def test_goal_connection_weighs_the_angle_by_goal_w_r():

@@ -69,13 +69,20 @@ def test_a_goal_in_the_table_with_held_poses_near_it_is_planned_and_noted():
 
 def test_a_drone_that_cannot_hover_is_named_where_its_thrust_is_written(tmp_path):
     """A 3 N drone of 0.5 kg: named by the scenario file's drone entry when its max_thrust is there,
-    by the drone model in the library beside the file when it takes the thrust from there."""
+    by the drone model in the library beside the file when it takes the thrust from there; its mass
+    is named where it is written too (a 100 kg drone of the file with the model's 20 N)."""
     path = tmp_path / "weak.yaml"
     text = open(load_scenario("square_on_surface", "1").source).read()
     path.write_text(text.replace("{name: drone_1, model: standard,", "{name: drone_1, model: standard, max_thrust: 3,"))
     sc = load_scenario(str(path), "1")
     with pytest.raises(ValueError, match=rf"^{path}: drones\[1\]\.max_thrust: 3 N: below the own "
-                                         r"weight of drone 'drone_1', 4\.91 N \(mass 0\.5 kg\): it cannot hover"):
+                                         r"weight of drone 'drone_1', 4\.905 N \(\S*library\.yaml: "
+                                         r"drone_models\.standard\.mass: 0\.5 kg, gravity 9\.81 m/s\^2\): it cannot hover"):
+        api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+    path.write_text(text.replace("{name: drone_1, model: standard,", "{name: drone_1, model: standard, mass: 100,"))
+    sc = load_scenario(str(path), "1")  # the model's thrust, the file's mass: both named where written
+    with pytest.raises(ValueError, match=r"drone_models\.standard\.max_thrust: 20 N: below the own weight of drone "
+                                         rf"'drone_1', 981 N \({path}: drones\[1\]\.mass: 100 kg, gravity 9\.81"):
         api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
     (tmp_path / "library.yaml").write_text("drone_models:\n  weak: {mass: 0.5, max_thrust: 3.0, max_tilt: 0.7, "
                                            "cable_length: 1.0}\n")
@@ -152,7 +159,7 @@ def test_a_goal_against_a_wall_the_drones_cannot_hang_at_is_kept_for_the_poses_b
     assert "not in static equilibrium" in feasibility.pose_problem(mech, sc.goal)
     modes = ("fixed",) * len(mech.state(sc.goal).env) + ("strained", "strained")
     st = mech.state(sc.goal)
-    assert "inside the environment" in mech.drones(st, modes, mech.solve_forces(st, modes)).reason
+    assert "reaches into environment shape 'wall'" in mech.drones(st, modes, mech.solve_forces(st, modes)).reason
     beside = [q for q in feasibility.goal_candidates(mech, sc.goal, 0.2, 1.0)
               if abs(q[2] - sc.goal[2]) < 1e-12 and abs(q[1] - sc.goal[1]) < 1e-9 and q[0] < sc.goal[0]]
     assert any(feasibility.pose_problem(mech, q) is None for q in beside)

@@ -113,10 +113,29 @@ def test_bad_requests_are_refused_with_the_reason():
     ("level_landing", "0.1", "must be a number"), ("max_nodes", 2.5, "must be a whole number"),
     ("shortcut", 1, "must be true or false"), ("step", math.nan, "not NaN"),
     ("qp_backend", 3, "must be a string"), ("max_nodes", True, "must be a number"),
-    ("no_such_option", 1, "unknown")])
+    ("no_such_option", 1, "unknown"), ("qp_backend", "nope", "'daqp', 'proxsuite' or 'qpsolvers:<solver>'"),
+    ("algorithm", "nope", "must be 'report'")])
 def test_bad_planner_options_are_refused_with_the_reason(option, value, why):
     with pytest.raises(ValueError, match=f"{option}.*{why}"):
         api.planner_options("default", **{option: value})
+
+
+@pytest.mark.parametrize("argument,value,why", [
+    ("goal", (True, 0.5, 0.0), "must be three numbers"), ("goal", [[4.5, 0.5, 0.0]], "must be three numbers"),
+    ("goal", ("4.5", "0.5", "0"), "must be three numbers"), ("goal_radius", "0.2", r"must be a number in \(0, 1000\]"),
+    ("goal_radius", 1e300, "must be a number in"), ("options", {"step": 0.1}, "must be planner options"),
+    ("options", "default", "must be planner options")])
+def test_api_arguments_of_the_wrong_kind_are_refused_not_coerced(argument, value, why):
+    """A boolean, a string or a nested list is not a pose, nor a string a goal radius, nor a dict
+    the planner options: refused naming the argument, not coerced (True planned as x = 1)."""
+    with pytest.raises(ValueError, match=f"^{argument}: .*{why}"):
+        api.plan("square_with_single_drone", "4", **{argument: value})
+
+
+def test_a_node_limit_beyond_memory_plans_within_it():
+    """max_nodes is a limit, not a size: 10^18 does not try to allocate 10^18 poses."""
+    r = api.plan("square_with_single_drone", "4", options=api.planner_options("default", max_nodes=10 ** 18))
+    assert r.success and check_plan(r.document) == []
 
 
 def test_planner_options_of_the_right_kind_are_taken():

@@ -169,12 +169,13 @@ def test_goal_radius_bounded(radius, word):
 
 
 def test_a_request_the_core_refuses_is_a_rejected_outcome(monkeypatch):
-    """api.plan refusing before its search (ValueError) is an answer, not an internal error."""
+    """api.plan refusing before its search (InputError) is an answer, not an internal error; any other
+    ValueError out of it (numpy's, inside the search) is one, not the request's fault."""
     calls = []
 
     def refuse(scenario, variant, **kw):
         calls.append(kw)
-        raise ValueError("goal: [4.5, 2.5, 0.0]: held by no mode")
+        raise api.InputError("goal: [4.5, 2.5, 0.0]: held by no mode")
 
     monkeypatch.setattr(api, "plan", refuse)
     runner = jobs.JobRunner()
@@ -184,5 +185,12 @@ def test_a_request_the_core_refuses_is_a_rejected_outcome(monkeypatch):
         assert t.outcome.state == jobs.REJECTED and "held by no mode" in t.outcome.reason
         again = runner.submit(request())
         assert again.from_cache and len(calls) == 1
+
+        def broken(scenario, variant, **kw):
+            raise ValueError("zero-size array to reduction operation maximum which has no identity")
+        monkeypatch.setattr(api, "plan", broken)
+        t = runner.submit(request(dx=0.1))  # another request: not the cached refusal
+        assert t.wait(5.0)
+        assert t.outcome.state == "error" and t.outcome.reason.startswith("internal error: ValueError: zero-size")
     finally:
         runner.stop()

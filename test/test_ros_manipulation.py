@@ -182,7 +182,7 @@ def test_bad_requests_get_bad_request_with_the_field(planner, client, interfaces
     sunk.start.pose.position.z = 0.3   # the plane's y: the square 0.2 m into the ground, named in plane terms
     res = client.call(Srv, f"/manip_planner/{NAME}", sunk)
     assert res.error_code == Srv.Response.BAD_REQUEST and "overlaps" in res.message, res.message
-    assert res.message.startswith("start (x, z, theta in the x-z plane): ["), res.message
+    assert res.message.startswith("start (x, z, theta in the x-z plane; z is the scenario's y): ["), res.message
     turned = sc.goal + np.array([0.0, 0.0, 0.15])  # one cable holds it level only: the level hang, 0.15 away
     turned_request = _request(Srv.Request, sc.start, turned)
     res = client.call(Srv, f"/manip_planner/{NAME}", turned_request)

@@ -100,6 +100,20 @@ BAD = [
      "object.polygons[1]", "touches none of polygons[0]"),
     ("goal out of bounds", "goal: [2.0, 0.5, 0.0]", "goal: [9.0, 0.5, 0.0]", "variants.1.goal",
      "outside the bounds (x in [-1.0, 5.0], y in [0.0, 3.0])"),
+    # beyond the values a world may have (scenario.MAX_LENGTH and the others): refused, not planned with overflows
+    ("cable of 1e300 m", "cable_length: 1.0", "cable_length: 1e300", "drones[0].cable_length",
+     "1e+300: must be at most 10000"),
+    ("object far away", "[[-0.5, -0.5], [0.5, -0.5]", "[[-0.5, -0.5], [5e4, -0.5]", "object.polygons[0][1]",
+     "[50000.0, -0.5]: a coordinate beyond 10000 m"),
+    ("huge friction", "friction: 0.5", "friction: 1e300", "shapes[0].friction", "must be at most 100"),
+    ("huge gravity", "bounds: {x", "gravity: 1e30\nbounds: {x", "gravity", "1e+30: must be at most 100"),
+    ("huge goal radius", "bounds: {x", "goal_radius: 1e300\nbounds: {x", "goal_radius", "must be at most 1000"),
+    ("a feather", "  mass: 1.0\n", "  mass: 1e-12\n", "object.mass",
+     "1e-12: must be at least 0.01 kg (its weight at least 100 times the least force"),
+    ("bounds far away", "bounds: {x: [-1, 5]", "bounds: {x: [-1, 1e9]", "bounds.x", "a bound beyond 10000 m"),
+    ("two shapes of one name", "    - {name: ground,", "    - {name: ground, friction: 0.5, vertices: [[-1, -2], [5, -2], "
+     "[5, -1], [-1, -1]]}\n    - {name: ground,", "shapes[1].name", "'ground': given to an environment shape before it"),
+    ("a drone without a name", "{name: d0,", "{name: '',", "drones[0].name", "'': must not be empty"),
 ]
 
 
@@ -293,3 +307,14 @@ def test_the_api_refuses_a_bad_seed_or_time_limit_naming_it():
                       ({"time_limit": "10"}, "time_limit"), ({"time_limit": float("nan")}, "time_limit")):
         with pytest.raises(ValueError, match=rf"^{field}: .*: must be"):
             api.plan("square_on_surface", "1", **kw)
+
+
+def test_a_path_that_is_no_file_is_named_for_what_it_is(tmp_path):
+    """A folder given as the scenario, or as the library beside one, is refused as what it is, not
+    reported missing (nor, for the library, silently left out)."""
+    with pytest.raises(ScenarioError, match=r"a directory \(a scenario is a YAML file"):
+        load_scenario(str(tmp_path), "1")
+    path = write(tmp_path, GOOD)
+    (tmp_path / "library.yaml").mkdir()
+    with pytest.raises(ScenarioError, match=r"library\.yaml: not a regular file"):
+        load_scenario(path, "1")

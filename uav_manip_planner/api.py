@@ -11,9 +11,10 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import drone_paths, feasibility, plan_io, se2
+from .errors import InputError
 from .mechanics import Mechanics, total_thrust
 from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner, mechanics_for
-from .scenario import Scenario, ScenarioError, list_variants, load_scenario
+from .scenario import MAX_GOAL_RADIUS, Scenario, ScenarioError, list_variants, load_scenario
 
 SMOOTH_BUDGET = 0.4
 """Share of the time limit that must be left after the search for the drone smoothing and its re-check."""
@@ -21,7 +22,7 @@ SMOOTH_MIN_S = 0.3
 """s: at least this long must be left for them."""
 
 __all__ = ["plan", "PlanResult", "check_request", "write_outputs", "load_scenario", "list_variants",
-           "planner_options", "ScenarioError"]
+           "planner_options", "ScenarioError", "InputError"]
 
 
 @dataclass
@@ -38,7 +39,7 @@ class PlanResult:
 def planner_options(name: str, **overrides) -> PlannerOptions:
     """A named option set (``report``, ``default``) with overrides."""
     if name not in PLANNERS:
-        raise ValueError(f"planner {name!r}: unknown (known: {', '.join(PLANNERS)})")
+        raise InputError(f"planner {name!r}: unknown (known: {', '.join(PLANNERS)})")
     return PLANNERS[name].with_overrides(**overrides) if overrides else PLANNERS[name]
 
 
@@ -49,32 +50,42 @@ def options_for(scenario: Scenario, options: PlannerOptions) -> PlannerOptions:
         return options
     try:
         return options.with_overrides(**scenario.options)
-    except ValueError as e:
+    except InputError as e:
         raise ScenarioError(f"{scenario.source}: variants.{scenario.variant}.options: {e}") from None
 
 
 MAX_SEED = 2 ** 32 - 1
 
 
-def _check_arguments(seed, time_limit) -> None:
+def _check_arguments(seed, time_limit, goal_radius=None, options=None) -> None:
     """ValueError naming the argument, its value and why, for a seed that is not a whole number in
-    0..MAX_SEED or a time limit that is not a finite number of seconds > 0 (or None)."""
+    0..MAX_SEED, a time limit that is not a finite number of seconds > 0, a goal radius that is not a
+    number in (0, MAX_GOAL_RADIUS] or options that are not PlannerOptions (each may be None)."""
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed <= MAX_SEED:
-        raise ValueError(f"seed: {seed!r}: must be a whole number in 0..{MAX_SEED}")
+        raise InputError(f"seed: {seed!r}: must be a whole number in 0..{MAX_SEED}")
     if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)
                                    or not math.isfinite(time_limit) or time_limit <= 0):
-        raise ValueError(f"time_limit: {time_limit!r}: must be a finite number of seconds > 0, or None")
+        raise InputError(f"time_limit: {time_limit!r}: must be a finite number of seconds > 0, or None")
+    if goal_radius is not None and (isinstance(goal_radius, bool) or not isinstance(goal_radius, numbers.Real)
+                                    or not 0 < goal_radius <= MAX_GOAL_RADIUS):
+        raise InputError(f"goal_radius: {goal_radius!r}: must be a number in (0, {MAX_GOAL_RADIUS:g}], or None "
+                         f"(the scenario's)")
+    if options is not None and not isinstance(options, PlannerOptions):
+        raise InputError(f"options: {options!r}: must be planner options, as api.planner_options('default', "
+                         f"step=0.1) makes them")
 
 
 def _pose(value, field: str) -> np.ndarray:
-    try:
-        q = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: {value!r}: must be three numbers (x, y, theta)") from None
-    if q.shape != (3,):
-        raise ValueError(f"{field}: {value!r}: must be three numbers (x, y, theta)")
+    """Three numbers (x, y, theta) as a pose, theta wrapped into [-pi, pi); ValueError naming the field
+    for anything else: nested lists, strings and booleans are not numbers here (the scenario file
+    refuses them too)."""
+    items = list(value) if isinstance(value, (list, tuple, np.ndarray)) else None
+    if items is None or len(items) != 3 or \
+            any(isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) for v in items):
+        raise InputError(f"{field}: {value!r}: must be three numbers (x, y, theta)")
+    q = np.array(items, dtype=float)
     if not np.all(np.isfinite(q)):
-        raise ValueError(f"{field}: {q.tolist()!r}: must be finite")
+        raise InputError(f"{field}: {q.tolist()!r}: must be finite")
     q[2] = (q[2] + math.pi) % (2 * math.pi) - math.pi
     return q
 
@@ -98,7 +109,7 @@ def check_request(scenario: Scenario, start, goal, goal_radius: float, mechanics
     """
     start, goal = _pose(start, "start"), _pose(goal, "goal")
     if not (isinstance(goal_radius, (int, float)) and math.isfinite(goal_radius) and goal_radius > 0):
-        raise ValueError(f"goal_radius: {goal_radius!r}: must be a finite number > 0")
+        raise InputError(f"goal_radius: {goal_radius!r}: must be a finite number > 0")
     opts = options or PLANNERS["default"]
     mech = mechanics or mechanics_for(scenario, opts)
     end = time.perf_counter() + (CHECK_BUDGET if time_limit is None else min(CHECK_BUDGET, CHECK_SHARE * time_limit))
@@ -144,7 +155,7 @@ def plan(scenario, variant: str = "1", *, planner: str = "default", seed: int = 
     and the plan's documents included.
     """
     started = time.perf_counter()
-    _check_arguments(seed, time_limit)
+    _check_arguments(seed, time_limit, goal_radius, options)
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, str(variant))
     opts = options_for(sc, options or planner_options(planner))
     if qp_backend:

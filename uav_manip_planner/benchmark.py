@@ -24,6 +24,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from . import files
+from .errors import InputError
 from .qp_unit import process_unit
 from .sweep import BACKENDS, JobError, ProgressBar, check_address, run_jobs
 
@@ -76,7 +78,7 @@ def run_one(job: dict) -> dict:
     expect = sc.expect
     try:
         r = api.plan(sc, planner=job["planner"], seed=job["seed"], time_limit=job["time_limit"])
-    except ValueError as e:  # refused before any search: no plan document
+    except InputError as e:  # refused before any search: no plan document
         return {"scenario": job["scenario"], "variant": job["variant"], "planner": job["planner"],
                 "seed": job["seed"], "expect": expect, "refused": True, "success": False, "reason": str(e),
                 "planning_time_s": time.perf_counter() - t0, "wall_time_s": time.perf_counter() - t0,
@@ -84,7 +86,8 @@ def run_one(job: dict) -> dict:
                 "qp_time_s": 0.0, "valid": True, "violations": [], "plan_file": None,
                 "cpu_time_s": time.process_time() - c0, "bare_qp_s": unit}
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    path = os.path.join(job["out"], "plans", f"{job['scenario']}-{job['variant']}-{job['planner']}-{job['seed']}.json")
+    path = os.path.join(job["out"], "plans",
+                        files.name_part(f"{job['scenario']}-{job['variant']}-{job['planner']}-{job['seed']}") + ".json")
     write_json(path, r.document)
     s = r.document["stats"]
     violations = check_plan(r.document)

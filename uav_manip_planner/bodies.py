@@ -284,6 +284,15 @@ class Bodies:
         dx, dy = x - q[0], y - q[1]
         return not self.obj.contains(c * dx + s * dy, -s * dx + c * dy, r)
 
+    def what_is_hit(self, j: int, p, q) -> str:
+        """What drone j's disc at world point p reaches into (it is not :meth:`drone_clear`), in words:
+        "environment shape 'NAME'" or "the object"."""
+        x, y, r = float(p[0]), float(p[1]), float(self.radii[j])
+        for i in self.env.near_indices(x - r, y - r, x + r, y + r):
+            if self.env.planes[i].contains(x, y, r):
+                return f"environment shape {self.env_names[i]!r}"
+        return "the object"
+
     def cable_in_environment(self, a, p) -> bool:
         """A cable from attachment a to drone p (world), straight, runs through an environment shape:
         deeper into it than the attachment itself is (an attachment at a corner of the object that

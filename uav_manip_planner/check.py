@@ -2,7 +2,8 @@
 
 It reads only the JSON document and re-checks every waypoint with plain
 geometry, sharing no code with the planner's mechanics: equilibrium of the
-listed forces and the weight, friction cones and slide directions, cable
+listed forces and the weight, friction cones and slide directions, every
+environment contact on a shape of the environment, cable
 lengths and directions, thrust and tilt limits, drone positions outside the
 environment and the object, the drone bodies (discs of their radius: clear of the
 environment, the object and each other, also along the straight flight of all
@@ -31,6 +32,7 @@ GEOM_TOL = 1e-6
 SUBSTEPS = 8
 CABLE_SWEEP_STEP = 0.01  # m: the cables' sweep between waypoints is sampled so finely
 DEFAULT_RADIUS = 0.1  # a drone without a radius in the document (plans written before drone bodies)
+CONTACT_GAP = 0.01  # m: a contact point this far off a shape may still touch it (the planner's margin is 5 mm)
 
 
 def _following(a: np.ndarray) -> np.ndarray:
@@ -259,6 +261,30 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
                 errs.append(f"{tag}: {name}'s cable passes through {env_names[i]}")
         if any(_segment_depth(a, pos[j], p) > GEOM_TOL for p in polys):
             errs.append(f"{tag}: {name}'s cable passes through the object")
+    return errs
+
+
+def _check_contacts_on_shapes(tag: str, w: dict, env: List[_Convex], boxes: _Boxes, max_pen: float) -> List[str]:
+    """Every environment contact of the waypoint is on an environment shape, where its normal says: the
+    line through its point along its normal, within max_penetration (or CONTACT_GAP) either side,
+    meets a shape (``boxes``: their bounding boxes), as it does where the object's corner or face
+    touches one. A contact on no shape carries a force from nothing; one beside a shape's corner
+    with the normal of its top (a corner a few millimetres short of a table, level with it) holds
+    up a point with nothing under it."""
+    errs = []
+    tol = max(max_pen, CONTACT_GAP)
+    for c in w["contacts"]:
+        if c["type"] != "environment":
+            continue
+        p, n = np.asarray(c["point"], float), np.asarray(c["normal"], float)
+        n = n / max(1e-12, float(np.hypot(n[0], n[1])))
+        a, b = p + tol * n, p - tol * n
+        near = boxes.near(np.array([a, b]), GEOM_TOL)
+        if not any(_segment_distance(a, b, env[i]) <= GEOM_TOL for i in near):
+            on = any(abs(_disc_distance(p, env[i])) <= tol + GEOM_TOL for i in boxes.near(p[None], tol))
+            errs.append(f"{tag}: {c['mode']} contact at {np.round(p, 6).tolist()} is on no environment shape "
+                        + (f"along its normal {np.round(n, 6).tolist()} (a shape is within {tol} m of it, not "
+                           f"under it)" if on else f"(none within {tol} m of it)"))
     return errs
 
 
@@ -566,6 +592,7 @@ def check_plan(doc: dict) -> List[str]:
                 if tn > 0 and math.acos(max(-1, min(1, T[1] / tn))) > dr["max_tilt"] + 1e-9:
                     errs.append(f"{tag}: {dr['name']} tilt above {dr['max_tilt']} rad")
         errs += _check_bodies(tag, w, drones, convex_env, env_names, [_Convex(p) for p in polys], boxes, max_pen)
+        errs += _check_contacts_on_shapes(tag, w, convex_env, boxes, max_pen)
         if k + 1 < len(wps):
             errs += _check_flight(f"{tag}->{k + 1}", w, wps[k + 1], drones, convex_env, env_names, boxes,
                                   body_polys, reach)
@@ -603,38 +630,56 @@ def check_plan(doc: dict) -> List[str]:
 
 
 def main(argv=None) -> int:
-    """``python -m uav_manip_planner.check PLAN.json ...``: each plan valid or its violations. Exit 0 when
-    every plan is valid, 1 when one has violations, 2 when a file cannot be read as a plan document
-    (the others are still checked)."""
+    """``python -m uav_manip_planner.check PLAN.json ...``: each plan valid or its violations, every file
+    checked in turn. A file that cannot be read as a plan document (unreadable, not JSON, or a field
+    missing, malformed or beyond the planner's limits: ``plan_document.document_problem``, which the flight
+    check asks too) gets one line on stderr, the file, the field, the value and why. Exit 0 when every
+    plan is valid; 1 when one has violations (whatever the other files); else 3 when the checker failed
+    on one (an internal error, one line; ``UAV_MANIP_TRACEBACK=1`` raises it); else 2 when a file could
+    not be checked as a plan."""
     import argparse
+    import os
+    from .plan_document import document_problem
     parser = argparse.ArgumentParser(prog="python -m uav_manip_planner.check",
                                      description="Re-check plan documents (plan.json) against the plan "
                                                  "contract, with this module's own geometry.")
     parser.add_argument("plans", nargs="+", metavar="PLAN.json", help="plan documents to check")
     args = parser.parse_args(argv)
-    bad = unreadable = 0
+    bad = unreadable = crashed = 0
     for path in args.plans:
         try:
             with open(path, encoding="utf-8") as f:
                 doc = json.load(f)
-            if not isinstance(doc, dict) or doc.get("format") != "uav_manip_planner/plan":
-                raise ValueError(f"format: {doc.get('format') if isinstance(doc, dict) else None!r}: "
-                                 f"not a plan document (uav_manip_planner/plan)")
         except OSError as e:
             print(f"{path}: cannot read: {e.strerror}", file=sys.stderr)
             unreadable += 1
             continue
-        except ValueError as e:  # json.JSONDecodeError is one
+        except ValueError as e:  # json.JSONDecodeError and UnicodeDecodeError are ones
             print(f"{path}: {' '.join(str(e).split())}", file=sys.stderr)
             unreadable += 1
             continue
-        errs = check_plan(doc)
-        failed = "" if doc.get("success") else f" (a failed plan, no waypoints to fly: {doc.get('reason')})"
+        problem = document_problem(doc, to_fly=False)
+        if problem:
+            print(f"{path}: {problem}", file=sys.stderr)
+            unreadable += 1
+            continue
+        try:
+            errs = check_plan(doc)
+        except Exception as e:  # noqa: BLE001 - a bug of the checker: one line, the others still checked
+            if os.environ.get("UAV_MANIP_TRACEBACK"):
+                raise
+            print(f"{path}: internal error: {type(e).__name__}: {' '.join(str(e).split())[:300]} "
+                  f"(UAV_MANIP_TRACEBACK=1 shows where)", file=sys.stderr)
+            crashed += 1
+            continue
+        n = len(doc["waypoints"])
+        failed = "" if doc["success"] else \
+            f" (a failed plan{f' with {n} waypoints' if n else ', no waypoints to fly'}: {doc.get('reason')})"
         print(f"{path}: {'valid' + failed if not errs else f'{len(errs)} violations'}")
         for e in errs:
             print(f"  {e}")
         bad += bool(errs)
-    return 2 if unreadable else (1 if bad else 0)
+    return 1 if bad else 3 if crashed else 2 if unreadable else 0
 
 
 if __name__ == "__main__":

@@ -12,21 +12,15 @@ import os
 import sys
 from typing import List, Optional
 
-from . import scenario as scenario_mod
-from .scenario import ScenarioError
+from . import command_line, files, scenario as scenario_mod
+from .errors import InputError
+from .scenario import MAX_GOAL_RADIUS, ScenarioError
 
 # The planner core (api: scipy, pymunk, the QP solvers) is imported after the arguments and the
 # scenario file are checked: a bad input is refused in about half the time.
 
 PROG = "uav-manip-plan"
 MAX_SEED = 2 ** 32 - 1  # api.MAX_SEED (a test keeps them equal): bad arguments are refused before the planner loads
-MAX_GOAL_RADIUS = 1000.0   # as the planner node's goal_radius parameter and request tolerance
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit code 2 (argparse would print the usage too)
-        sys.stderr.write(f"{PROG}: error: {message} (see --help)\n")
-        sys.exit(2)
 
 
 def _seed(text: str) -> int:
@@ -62,7 +56,7 @@ def _port(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog=PROG, description=__doc__.splitlines()[0])
+    p = command_line.Parser(prog=PROG, description=__doc__.splitlines()[0])
     p.add_argument("scenario", nargs="?", help="scenario name (see --list) or path to a scenario YAML")
     p.add_argument("--list", action="store_true", help="print every 'SCENARIO VARIANT' pair and exit")
     p.add_argument("--variant", default="1", help="variant id (default 1)")
@@ -88,9 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _fail(message: str) -> int:
-    sys.stderr.write(f"{PROG}: error: {' '.join(str(message).split())}\n")
-    return 2
+def _fail(message) -> int:
+    return command_line.fail(PROG, message)
 
 
 def _list() -> int:
@@ -107,20 +100,7 @@ def _list() -> int:
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Entry point of ``uav-manip-plan``; no traceback reaches the user (see the module docstring)."""
-    try:
-        return _main(argv)
-    except KeyboardInterrupt:
-        sys.stderr.write(f"\n{PROG}: interrupted\n")
-        return 130
-    except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
-    except Exception as e:  # noqa: BLE001 - a bug: one line, the traceback on request
-        if os.environ.get("UAV_MANIP_TRACEBACK"):
-            raise
-        sys.stderr.write(f"{PROG}: internal error: {type(e).__name__}: {' '.join(str(e).split())[:300]} "
-                         f"(UAV_MANIP_TRACEBACK=1 shows where)\n")
-        return 3
+    return command_line.run(PROG, _main, argv)
 
 
 def _main(argv: Optional[List[str]] = None) -> int:
@@ -132,7 +112,8 @@ def _main(argv: Optional[List[str]] = None) -> int:
     live = None
     try:
         sc = scenario_mod.load_scenario(args.scenario, args.variant)
-        out = args.out or os.path.join("results", f"{sc.name}-{sc.variant}-{args.planner}-{args.seed}")
+        out = args.out or os.path.join("results",
+                                       files.name_part(f"{sc.name}-{sc.variant}-{args.planner}-{args.seed}"))
         if args.live is not None:
             from . import live as live_mod
             live_mod.check_port(args.live)
@@ -144,7 +125,6 @@ def _main(argv: Optional[List[str]] = None) -> int:
                 check()
             except ValueError as e:
                 raise ValueError(f"{option}: {e}") from None
-        from . import files
         created = not os.path.exists(out)
         files.check_writable_dir(out, "--out")
         files.remove_stale_parts(out)
@@ -173,7 +153,7 @@ def _main(argv: Optional[List[str]] = None) -> int:
     try:
         result = api.plan(sc, planner=args.planner, seed=args.seed, time_limit=args.time_limit,
                           goal_radius=args.goal_radius, progress=both, qp_backend=args.qp_backend)
-    except (ScenarioError, ValueError) as e:  # refused before any search: nothing to write
+    except InputError as e:  # refused before any search: nothing to write (any other error is a bug: main)
         if live is not None:
             live.close()
         if shown[0]:

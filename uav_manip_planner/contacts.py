@@ -28,7 +28,7 @@ import pymunk
 from pymunk._chipmunk import lib as _cp
 
 from .memo import Memo
-from .bodies import shape_index
+from .bodies import segment_inside, shape_index
 from .scenario import Scenario, edge_normals, following, sat_depth
 from .se2 import rotation
 
@@ -191,7 +191,7 @@ class ContactDetector:
                         depth = min(depth, sat)
                     max_depth = max(max_depth, depth)
                     px, py = pt.pointA.x + self.margin * nx, pt.pointA.y + self.margin * ny
-                    if self._internal(px, py, nx, ny):
+                    if self._internal(px, py, nx, ny) or not self._faces(idx, px, py, nx, ny):
                         continue
                     found.append(Contact("environment", np.array([px, py]), np.array([nx, ny]),
                                          mu_obj * env[idx].friction, depth, idx))
@@ -235,6 +235,18 @@ class ContactDetector:
                 if y is not None and (best is None or y > best):
                     best = y
         return best
+
+    def _faces(self, i: int, px: float, py: float, nx: float, ny: float) -> bool:
+        """Whether environment shape i is where a contact at world point (px, py) with normal (nx, ny)
+        says it is: the line through the point along the normal, from a margin inside the object to
+        a margin (and a hair) beyond it, meets the shape. Chipmunk's margin-rounded polygons also
+        give a corner that stops a few millimetres short of a shape's corner, level with its top
+        (a board's end over the gap between two tables), the contact normal of that top face: a
+        support under a point with nothing under it. Such a contact is left out; the object's
+        other contacts, and any the corner has against the shape's side, stay."""
+        m = self.margin
+        return segment_inside(self._index.planes[i], (px + m * nx, py + m * ny),
+                              (px - (m + 1e-6) * nx, py - (m + 1e-6) * ny), -1e-9)
 
     def _internal(self, px: float, py: float, nx: float, ny: float) -> bool:
         """True for a contact at world point (px, py) with normal (nx, ny) on a face shared by two

@@ -28,6 +28,7 @@ import numpy as np
 from . import se2
 from .contacts import sat_depth
 from .enclosure import enclosed
+from .errors import InputError
 from .mechanics import Mechanics
 from .scenario import ENV_MODES, Scenario
 
@@ -37,7 +38,7 @@ GOAL_SAMPLES = 48
 PROBE_REACH = 0.3
 
 
-class Infeasible(ValueError):
+class Infeasible(InputError):
     """A request no plan can meet; the message names the pose or the part and says what to change."""
 
 
@@ -69,8 +70,10 @@ def drone_problem(scenario: Scenario) -> Optional[str]:
     for i, d in enumerate(scenario.drones):
         if d.max_thrust < d.mass * scenario.gravity:
             field = d.written.get("max_thrust", f"{where}drones[{i}].max_thrust")
-            return (f"{field}: {d.max_thrust:g} N: below the own weight of drone "
-                    f"{d.name!r}, {d.mass * scenario.gravity:.2f} N (mass {d.mass:g} kg): it cannot hover")
+            mass = d.written.get("mass", f"{where}drones[{i}].mass")
+            return (f"{field}: {d.max_thrust:g} N: below the own weight of drone {d.name!r}, "
+                    f"{d.mass * scenario.gravity:.4g} N ({mass}: {d.mass:g} kg, gravity {scenario.gravity:g} "
+                    f"m/s^2): it cannot hover")
     return None
 
 

@@ -9,6 +9,9 @@
   file written and removed in it, so an unusable place (``/proc/x``, an
   existing file, a path under a file, a read-only file system) is refused
   with one line before planning, not after it.
+- :func:`name_part`: a scenario's or variant's name as one file name part, so
+  a name such as ``../../etc/x`` or ``/tmp/y`` names a file in the results
+  folder, not one outside it.
 """
 from __future__ import annotations
 
@@ -20,6 +23,13 @@ from typing import List
 
 PART_SUFFIX = ".part"
 _PART_RE = re.compile(r"\.(\d+)-[0-9a-f]+\.part$")
+
+
+def name_part(text: str) -> str:
+    """``text`` as one part of a file name: every run of characters other than letters, digits, ``.``,
+    ``_`` and ``-`` (path separators among them) becomes ``_``, and leading dots go (no ``..``,
+    no hidden file)."""
+    return re.sub(r"[^\w.-]+", "_", str(text)).lstrip(".") or "_"
 
 
 def part_path(path: str) -> str:

@@ -58,6 +58,7 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 
 from . import se2, timing
+from .plan_document import document_problem
 
 SLACK_TOL = 0.005
 """m: a cable shorter than its length by more than this is slack."""
@@ -378,12 +379,12 @@ def fly(doc: dict, options: FlightOptions = FlightOptions(), world: Optional[dic
 
     ``world``: a plan document whose object, environment and drones (masses, frictions, cable
     lengths) are the simulated world, when it is not the plan's own (a plan checked against a world
-    other than the one it was made for); the controller knows only the plan."""
-    if doc.get("format") != "uav_manip_planner/plan":
-        raise ValueError(f"format: {doc.get('format')!r}: not a plan document")
-    if not doc.get("waypoints"):
-        raise ValueError("waypoints: []: nothing to fly (a failed plan)")
+    other than the one it was made for); the controller knows only the plan. A document (or world)
+    document_problem refuses is a ValueError naming the field, before anything is built."""
     problem = document_problem(doc)
+    if problem is None and world is not None:
+        problem = document_problem(world)
+        problem = problem and f"world: {problem}"
     if problem:
         raise ValueError(problem)
     doc = timed(doc)
@@ -468,50 +469,6 @@ def fly(doc: dict, options: FlightOptions = FlightOptions(), world: Optional[dic
     final = np.array([body.position.x, body.position.y, se2.wrap(body.angle)])
     return _report(doc, options, trace, final, w_r, events, peak_thrust, peak_tilt, n_steps, end_t,
                    time.process_time() - cpu0)
-
-
-def _numbers(value, shape) -> bool:
-    """value is an array of finite numbers of that shape (None in shape: any length)."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return False
-    return a.ndim == len(shape) and all(n is None or a.shape[k] == n for k, n in enumerate(shape)) and \
-        bool(np.all(np.isfinite(a)))
-
-
-def document_problem(doc: dict) -> Optional[str]:
-    """The first field of a plan document that the flight reads and that is missing or malformed, as
-    "path: what is wrong" (waypoints[5].drone_positions: missing), or None."""
-    n = len(doc.get("drones") or [])
-    fields = [("gravity", ()), ("object.mass", ()), ("object.com", (2,)), ("object.inertia", ())]
-    for path, shape in fields:
-        part, _, key = path.rpartition(".")
-        holder = doc.get(part) if part else doc
-        if not isinstance(holder, dict) or key not in holder:
-            return f"{path}: missing"
-        if not _numbers(holder[key], shape):
-            return f"{path}: {holder[key]!r}: must be {'a number' if not shape else 'two numbers'}"
-    if not n:
-        return "drones: missing or empty"
-    for j, d in enumerate(doc["drones"]):
-        for key, shape in (("attachment", (2,)), ("mass", ()), ("max_thrust", ()), ("max_tilt", ()),
-                           ("cable_length", ())):
-            if key not in d:
-                return f"drones[{j}].{key}: missing"
-            if not _numbers(d[key], shape):
-                return f"drones[{j}].{key}: {d[key]!r}: must be {'a number' if not shape else 'two numbers'}"
-    for k, w in enumerate(doc["waypoints"]):
-        for key, shape, what in (("object_pose", (3,), "three numbers (x, y, theta)"),
-                                 ("drone_positions", (n, 2), f"{n} pairs of numbers, one per drone"),
-                                 ("thrusts", (n, 2), f"{n} pairs of numbers, one per drone")):
-            if key not in w:
-                return f"waypoints[{k}].{key}: missing"
-            if not _numbers(w[key], shape):
-                return f"waypoints[{k}].{key}: {w[key]!r}: must be {what}"
-        if not isinstance(w.get("contacts"), list):
-            return f"waypoints[{k}].contacts: {'missing' if 'contacts' not in w else 'must be a list'}"
-    return None
 
 
 def _report(doc, options, trace, final, w_r, events, peak_thrust, peak_tilt, n_steps, end_t, cpu) -> FlightReport:

@@ -776,7 +776,8 @@ class Mechanics:
             return (f"{d.name}: tilt {tilt:.3f} rad above max_tilt {d.max_tilt} rad", True,
                     tilt / max(d.max_tilt, 1e-12) - 1.0)
         if not self._position_free(j, pos, q):
-            return f"{d.name}: position {pos.round(3).tolist()} inside the environment or the object", False, math.inf
+            return (f"{d.name}: position {pos.round(3).tolist()}: its body (radius {d.radius:g} m) reaches into "
+                    f"{self.bodies.what_is_hit(j, pos, q)}"), False, math.inf
         return None, False, 0.0
 
 

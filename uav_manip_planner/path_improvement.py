@@ -66,8 +66,8 @@ class PathImprovement:
         of the path stay; an edge whose fixed contact uses more than 1 - ``friction_reserve`` of its
         friction (|f_t| > (1 - r) mu f_n) takes the least-norm forces of the same modes within
         (1 - r) mu (mechanics.solve_forces_reserved) where there are any, its drones are valid and
-        stay within max_drone_jump of the waypoints before and after it (the goal's hold
-        included). A pivot planned on the edge of its cone slips at the first disturbance; the
+        stay within max_drone_jump of the waypoints before and after it (the goal's hold included)
+        and move as :meth:`_taut_moves_ok` lets them. A pivot planned on the edge of its cone slips at the first disturbance; the
         search keeps the full cone (narrowing it there loses motions the drones need)."""
         r = self.opt.friction_reserve
         jump = self.opt.max_drone_jump
@@ -85,12 +85,15 @@ class PathImprovement:
             ds = self.mech.drones(st, node.modes, lam, prev)
             if not ds.valid or not self._slide_holds(st, node.modes, lam, ds):
                 continue
-            if before.drones is not None and not self.mech.flight_ok(prev, ds.positions, jump,
-                                                                     self.edge_pose(before), before.pose):
+            if before.drones is not None and not (
+                    self.mech.flight_ok(prev, ds.positions, jump, self.edge_pose(before), before.pose) and
+                    self._taut_moves_ok(before.modes, node.modes, prev, ds.positions, prev, node.drones.positions)):
                 continue
             if k + 1 < len(path):
-                if not self.mech.flight_ok(ds.positions, self.nodes[path[k + 1]].drones.positions, jump,
-                                           before.pose, node.pose):
+                after = self.nodes[path[k + 1]]
+                if not (self.mech.flight_ok(ds.positions, after.drones.positions, jump, before.pose, node.pose) and
+                        self._taut_moves_ok(node.modes, after.modes, ds.positions, after.drones.positions,
+                                            node.drones.positions, after.drones.positions)):
                     continue
             elif self.mech.static_hold(self.mech.state(node.pose), ds.positions, jump, before.pose) is None:
                 continue
@@ -207,6 +210,27 @@ class PathImprovement:
                 heapq.heappush(queue, item)
         return dijkstra_path(self.nodes, 0, goals) if len(goals) > 1 else path
 
+    def _taut_moves_ok(self, modes_a, modes_b, a: np.ndarray, b: np.ndarray, own_a: np.ndarray,
+                       own_b: np.ndarray) -> bool:
+        """Whether drones at a (attachment modes the last of modes_a) and then at b (modes_b) move as the
+        passes after the search may: a drone whose cable is strained at both waypoints at most
+        ``lighten_jump``, or as far as the search's own drones (own_a, own_b) moved there where
+        that is more (0: no bound but max_drone_jump). Forces of least thrust chosen edge by edge
+        can swing a taut cable from one side of its hook to the other between two waypoints (at
+        the top of a tip: from pulling forward to holding back), which each waypoint holds and the
+        flight between them does not: the cable sags along the chord and the load falls on
+        (docs/decisions.md, "Drone moves after the search")."""
+        limit = self.opt.lighten_jump
+        if not limit or modes_a is None:
+            return True
+        n = len(a)
+        for j, (x, y) in enumerate(zip(modes_a[-n:], modes_b[-n:])):
+            if x == y == "strained":
+                move = math.hypot(b[j][0] - a[j][0], b[j][1] - a[j][1])
+                if move > limit and move > math.hypot(own_b[j][0] - own_a[j][0], own_b[j][1] - own_a[j][1]) + 1e-9:
+                    return False
+        return True
+
     def _lighten(self, path: List[int]) -> None:
         """Effort pass (6.3). The poses and environment modes of the path stay; the edge into each
         waypoint keeps its forces or takes, for any attachment modes, the forces of least thrust
@@ -214,8 +238,8 @@ class PathImprovement:
         The choice along the path is the one of least effort (thrust norms times the length of
         each edge, the metric of path_metrics) plus ``switch_cost`` per attachment-mode change
         between consecutive edges (no strained/loose flicker for a small gain, 6.4), in which
-        consecutive drone positions stay within max_drone_jump, the last waypoint's static hold
-        included: dynamic programming over the choices per edge. Quasi-dynamic edges and edges
+        consecutive drone positions stay within max_drone_jump and :meth:`_taut_moves_ok`, the last
+        waypoint's static hold included: dynamic programming over the choices per edge. Quasi-dynamic edges and edges
         the path runs backwards keep their forces."""
         n = len(path)
         if n < 2:
@@ -242,12 +266,17 @@ class PathImprovement:
                     options[k].append((env + att, lam, ds))
         hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
 
+
         def step_cost(a, b, k: int) -> float:
             """Cost of choice b at path index k after choice a at k - 1; inf when the drones jump too
-            far or do not fly clear (the drones of the edge into path[k] hold path[k - 1])."""
+            far (max_drone_jump, :meth:`_taut_moves_ok`) or do not fly clear (the drones of the edge into
+            path[k] hold path[k - 1])."""
             (ma, _, da), (mb, _, db) = a, b
-            if da is not None and not self.mech.flight_ok(da.positions, db.positions, self.opt.max_drone_jump,
-                                                          self.nodes[path[k - 2]].pose, self.nodes[path[k - 1]].pose):
+            if da is not None and not (
+                    self.mech.flight_ok(da.positions, db.positions, self.opt.max_drone_jump,
+                                        self.nodes[path[k - 2]].pose, self.nodes[path[k - 1]].pose) and
+                    self._taut_moves_ok(ma, mb, da.positions, db.positions, options[k - 1][0][2].positions,
+                                        options[k][0][2].positions)):
                 return math.inf
             switches = 0 if ma is None else sum(x != y for x, y in zip(ma[-n_att:], mb[-n_att:]))
             return self.opt.switch_cost * switches

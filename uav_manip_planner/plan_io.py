@@ -26,13 +26,11 @@ from . import timing
 from .files import atomic_write  # noqa: F401 - part of this module's API
 from .mechanics import Mechanics, Modes, PoseState
 from .se2 import rotation
+from .plan_document import FORMAT, VERSION, VERSION_QUASI_DYNAMIC  # noqa: F401 - the writer's
 from .planner import TreeResult
 from .scenario import Scenario
 
-FORMAT = "uav_manip_planner/plan"
 TREE_FORMAT = "uav_manip_planner/tree"
-VERSION = 1
-VERSION_QUASI_DYNAMIC = 2
 
 
 def _r(x, nd=12):

@@ -29,6 +29,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 import numpy as np
 
 from . import se2
+from .errors import InputError
 from .mechanics import DroneState, Mechanics, Modes, PoseState
 from .qp import QPSolver
 from .scenario import Scenario
@@ -86,6 +87,7 @@ class PlannerOptions:
     balance_samples: bool = False
     stable_slides: bool = False
     lean_cables: bool = False
+    lighten_jump: float = 0.0  # the passes after the search move a taut drone at most this far (0: unbounded)
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         """A copy with the given options; ValueError naming the option, the value and why, for an
@@ -96,11 +98,12 @@ class PlannerOptions:
         unknown = sorted(set(kw) - set(self.__dataclass_fields__))
         if unknown:
             known = ", ".join(sorted(self.__dataclass_fields__))
-            raise ValueError(f"planner option {unknown[0]}: unknown (known: {known})")
+            raise InputError(f"planner option {unknown[0]}: unknown (known: {known})")
         for name, value in kw.items():
-            problem = _option_problem(self.__dataclass_fields__[name].type, value) or _range_problem(name, value)
+            problem = _option_problem(self.__dataclass_fields__[name].type, value) or _range_problem(name, value) \
+                or _choice_problem(name, value)
             if problem:
-                raise ValueError(f"planner option {name}: {value!r}: {problem}")
+                raise InputError(f"planner option {name}: {value!r}: {problem}")
         return replace(self, **kw)
 
 
@@ -144,6 +147,17 @@ def _range_problem(name: str, value) -> Optional[str]:
     return None if value >= 0 else "must be >= 0"
 
 
+def _choice_problem(name: str, value) -> Optional[str]:
+    """Why a string option names nothing the planner has, or None (whether a qpsolvers solver is
+    installed is the QP layer's to say, when it is built)."""
+    if name == "algorithm" and value not in ("report", "manifold"):
+        return "must be 'report' (the report's chapter 4) or 'manifold' (its chapter 6)"
+    if name == "qp_backend" and isinstance(value, str) and value not in ("daqp", "proxsuite") and \
+            not (value.startswith("qpsolvers:") and len(value) > len("qpsolvers:")):
+        return "must be 'daqp', 'proxsuite' or 'qpsolvers:<solver>'"
+    return None
+
+
 PLANNERS: Dict[str, PlannerOptions] = {
     "report": PlannerOptions(),
     "default": PlannerOptions(name="default", algorithm="manifold", max_nodes=16000, step=0.15,
@@ -157,7 +171,7 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               merge_radius=0.02, event_goals=20, event_radius=3.0,
                               shortcut_events=True, level_landing=0.1, even_steps=True, lift_steer=True,
                               goal_landing=True, friction_reserve=0.2, balance_samples=True,
-                              stable_slides=True, lean_cables=True),
+                              stable_slides=True, lean_cables=True, lighten_jump=0.4),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (steering.Steering.quasi_dynamic_step).
@@ -229,7 +243,7 @@ class RRT:
         self.rng = np.random.default_rng(seed)
         self.nodes: List[Node] = [Node(self.start.copy(), None)]
         self.deadline: Optional[Callable[[], bool]] = None  # True once the time limit or a cancel stops the work
-        self._poses = np.zeros((max(16, options.max_nodes * 4), 3))
+        self._poses = np.zeros((max(16, min(options.max_nodes, 4096) * 4), 3))  # grown as needed (add_node)
         self._poses[0] = self.start
         self.stats = PlanStats()
 
@@ -493,5 +507,5 @@ def make_planner(scenario: Scenario, options: PlannerOptions, start, goal, goal_
         from .manifold_planner import ManifoldRRT
         return ManifoldRRT(scenario, options, start, goal, goal_radius, seed, mechanics)
     if options.algorithm != "report":
-        raise ValueError(f"planner option algorithm: {options.algorithm!r}: use 'report' or 'manifold'")
+        raise InputError(f"planner option algorithm: {options.algorithm!r}: use 'report' or 'manifold'")
     return RRT(scenario, options, start, goal, goal_radius, seed, mechanics)

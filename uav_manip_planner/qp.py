@@ -24,6 +24,8 @@ from typing import Dict, Optional, Tuple
 import numpy as np
 from scipy.linalg.lapack import dgesdd as _gesdd
 
+from .errors import InputError
+
 FEASIBILITY_TOL = 1e-6
 PROXSUITE_MAX_ITER = 300
 BACKENDS = ("daqp", "proxsuite", "qpsolvers:<solver>")
@@ -59,12 +61,12 @@ class QPSolver:
 
     def __post_init__(self):
         if self.backend not in ("daqp", "proxsuite") and not self.backend.startswith("qpsolvers:"):
-            raise ValueError(f"QP backend {self.backend!r}: use one of {', '.join(BACKENDS)}")
+            raise InputError(f"QP backend {self.backend!r}: use one of {', '.join(BACKENDS)}")
         if self.backend.startswith("qpsolvers:"):
             import qpsolvers
             name = self.backend.split(":", 1)[1]
             if name not in qpsolvers.available_solvers:
-                raise ValueError(f"QP backend {self.backend!r}: solver not installed "
+                raise InputError(f"QP backend {self.backend!r}: solver not installed "
                                  f"(available: {', '.join(qpsolvers.available_solvers)})")
 
     def solve(self, H, g, A=None, b=None, C=None, l=None) -> Optional[np.ndarray]:

@@ -21,6 +21,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
+from .errors import InputError
 from .timing import DEFAULT_DRONE_MAX_ACCELERATION, DEFAULT_DRONE_MAX_SPEED
 
 ENV_MODES = ("fixed", "separate", "right-slide", "left-slide")
@@ -29,7 +30,7 @@ DRONE_RADIUS = 0.1  # default radius of a drone's body [m]
 EXPECT = ("plan", "refused")  # what a variant expects: a plan, or a request refused before any search
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario file, or a scenario request, is malformed."""
 
 
@@ -203,6 +204,10 @@ def resolve(name_or_path: str) -> str:
     files = _scenario_files()
     if name_or_path in files:
         return files[name_or_path][0]
+    if os.path.exists(name_or_path):  # there, but no file to read: a folder, a pipe, a device
+        kind = "a directory" if os.path.isdir(name_or_path) else "not a regular file"
+        raise ScenarioError(f"scenario {name_or_path!r}: {kind} (a scenario is a YAML file, or the name of one "
+                            f"in the package: --list)")
     raise ScenarioError(
         f"scenario {name_or_path!r}: no such file and no scenario of that name "
         f"(known: {', '.join(sorted(files)) or 'none'})")
@@ -212,6 +217,8 @@ def _library_files(scenario_path: str) -> List[str]:
     """The library files a scenario file reads, in order: the package's, then one beside the file."""
     paths: List[str] = []
     local = os.path.join(os.path.dirname(os.path.abspath(scenario_path)), LIBRARY)
+    if os.path.exists(local) and not os.path.isfile(local):
+        raise ScenarioError(f"{local}: not a regular file (a {LIBRARY} beside a scenario file is its library)")
     for lib_path in (package_library_path(), local):
         if lib_path and os.path.isfile(lib_path) and lib_path not in paths:
             paths.append(lib_path)
@@ -477,14 +484,43 @@ def _get(d: dict, key: str, kind, path: str, where: str = "", default: Any = ...
     return value
 
 
-def _number(d, key, path, where, lo=None, lo_open=False, default: Any = ...) -> float:
+#: The largest values a world may have (docs/reliability.md, "Limits"): beyond them the planner's fixed
+#: tolerances (1 mN of force, 1e-9 m of round-off) and float arithmetic stop meaning anything, so a
+#: file that asks for more is refused, not planned with overflows.
+MAX_LENGTH = 1e4  # m: a coordinate, a cable length, a radius, a goal radius
+MAX_MASS = 1e5  # kg: the object, a drone
+MIN_OBJECT_MASS = 1e-2  # kg: its weight 100 times the least force a contact or cable carries (1 mN)
+MAX_FRICTION = 100.0
+MAX_GRAVITY = 100.0  # m/s^2: about ten times the Earth's
+MAX_FORCE = 1e7  # N: a drone's thrust
+MAX_RATE = 1e3  # m/s, m/s^2: a drone's speed and acceleration
+MAX_GOAL_RADIUS = 1000.0  # m: also a request's (the command line's --goal-radius, the planner node's)
+
+
+def _number(d, key, path, where, lo=None, lo_open=False, default: Any = ..., hi=None, why: str = "") -> float:
+    """The number at d[key], finite, at least lo (above it with lo_open) and at most hi (``why``: what
+    the upper limit is, for the message)."""
     v = _get(d, key, float, path, where, default)
     if not math.isfinite(v):
         raise ScenarioError(f"{path}: {where}{key}: {v!r}: must be finite")
     if lo is not None and (v < lo or (lo_open and v <= lo)):
         rel = ">" if lo_open else ">="
         raise ScenarioError(f"{path}: {where}{key}: {v!r}: must be {rel} {lo}")
+    if hi is not None and v > hi:
+        raise ScenarioError(f"{path}: {where}{key}: {v:g}: must be at most {hi:g}{f' ({why})' if why else ''}")
     return v
+
+
+def _name(d, path: str, where: str, taken: Sequence[str], what: str) -> str:
+    """d's name: not empty, and not one of ``taken`` (the names before it): messages, pictures and the
+    ROS topics and frames name shapes and drones by it."""
+    name = _get(d, "name", str, path, where)
+    if not name.strip():
+        raise ScenarioError(f"{path}: {where}name: {name!r}: must not be empty ({what} is named by it)")
+    if name in taken:
+        raise ScenarioError(f"{path}: {where}name: {name!r}: given to {what} before it too (names must be "
+                            f"unique: messages, pictures and the ROS topics tell them apart by it)")
+    return name
 
 
 def _vector(value, n: int, path: str, fieldname: str) -> np.ndarray:
@@ -512,6 +548,10 @@ def _polygon(value, path: str, fieldname: str) -> np.ndarray:
     if not isinstance(value, list) or len(value) < 3:
         raise ScenarioError(f"{path}: {fieldname}: {_show(value)}: must be a list of at least 3 [x, y] vertices")
     pts = np.array([_vector(v, 2, path, f"{fieldname}[{i}]") for i, v in enumerate(value)])
+    far = int(np.abs(pts).max(axis=1).argmax())
+    if abs(pts[far]).max() > MAX_LENGTH:
+        raise ScenarioError(f"{path}: {fieldname}[{far}]: {pts[far].tolist()}: a coordinate beyond "
+                            f"{MAX_LENGTH:g} m (the largest world the planner takes)")
     scale = max(1.0, float(np.abs(pts).max()))
     e = following(pts) - pts
     lengths = np.hypot(e[:, 0], e[:, 1])
@@ -734,8 +774,8 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
             raise ScenarioError(f"{env_path}: {w[:-1]}: {s!r}: must be a mapping")
         _known_fields(s, "shape", env_path, w)
         environment.append(EnvironmentShape(
-            name=_get(s, "name", str, env_path, w),
-            friction=_number(s, "friction", env_path, w, lo=0.0),
+            name=_name(s, env_path, w, [e.name for e in environment], "an environment shape"),
+            friction=_number(s, "friction", env_path, w, lo=0.0, hi=MAX_FRICTION),
             vertices=_polygon(_get(s, "vertices", list, env_path, w), env_path, w + "vertices")))
 
     obj_name, obj_data, obj_path, obj_where = _entry(data, lib, "object", "objects", path, lib_path)
@@ -748,11 +788,14 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     cas = [polygon_centroid_area(p) for p in polygons]
     total = sum(a for _, a in cas)
     com = sum(c * a for c, a in cas) / total
-    mass = _number(obj_data, "mass", obj_path, obj_where, lo=0.0, lo_open=True)
+    mass = _number(obj_data, "mass", obj_path, obj_where, lo=0.0, lo_open=True, hi=MAX_MASS)
+    if mass < MIN_OBJECT_MASS:
+        raise ScenarioError(f"{obj_path}: {obj_where}mass: {mass:g}: must be at least {MIN_OBJECT_MASS:g} kg (its weight "
+                            f"at least 100 times the least force a contact or a cable carries, 1 mN)")
     second = sum(polygon_second_moment(p) for p in polygons)  # about the body origin, per unit density
     inertia = mass * (second / total - float(com @ com))
     obj = ManipulableObject(name=str(obj_name), mass=mass, polygons=polygons, com=com, inertia=inertia,
-                            friction=_number(obj_data, "friction", obj_path, obj_where, lo=0.0))
+                            friction=_number(obj_data, "friction", obj_path, obj_where, lo=0.0, hi=MAX_FRICTION))
 
     models = lib.get("drone_models", {}) if isinstance(lib, dict) else {}
     drones_data = _get(data, "drones", list, path)
@@ -807,15 +850,16 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
                 f"(away from the normal), runs into the object's polygons[{behind[0]}] (an attachment is on "
                 f"the object's outside, not on a seam between its polygons)")
         drones.append(Drone(
-            name=_get(merged, "name", str, dpath, dwhere),
-            mass=number("mass", lo=0.0),
-            max_thrust=number("max_thrust", lo=0.0, lo_open=True),
+            name=_name(merged, dpath, dwhere, [e.name for e in drones], "a drone"),
+            mass=number("mass", lo=0.0, hi=MAX_MASS),
+            max_thrust=number("max_thrust", lo=0.0, lo_open=True, hi=MAX_FORCE),
             max_tilt=number("max_tilt", lo=0.0, lo_open=True),
-            cable_length=number("cable_length", lo=0.0, lo_open=True),
+            cable_length=number("cable_length", lo=0.0, lo_open=True, hi=MAX_LENGTH),
             attachment=att, normal=normal / np.linalg.norm(normal),
-            radius=number("radius", lo=0.0, lo_open=True, default=DRONE_RADIUS),
-            max_speed=number("max_speed", lo=0.0, lo_open=True, default=DEFAULT_DRONE_MAX_SPEED),
-            max_acceleration=number("max_acceleration", lo=0.0, lo_open=True, default=DEFAULT_DRONE_MAX_ACCELERATION),
+            radius=number("radius", lo=0.0, lo_open=True, default=DRONE_RADIUS, hi=MAX_LENGTH),
+            max_speed=number("max_speed", lo=0.0, lo_open=True, default=DEFAULT_DRONE_MAX_SPEED, hi=MAX_RATE),
+            max_acceleration=number("max_acceleration", lo=0.0, lo_open=True, default=DEFAULT_DRONE_MAX_ACCELERATION,
+                                    hi=MAX_RATE),
             written={k: f"{f}: {prefix}{k}" for k, (f, prefix) in from_model.items()}))
         d = drones[-1]
         if d.max_tilt > 0.5 * math.pi:
@@ -830,15 +874,15 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
                 f"{path}: {w[:-1]}: cable_length {d.cable_length:g} m{given('cable_length')} not longer than the "
                 f"radius {d.radius:g} m{given('radius')}: the drone's body would overlap the object at the hook "
                 f"wherever it flies (a cable must be longer than the radius; set cable_length or radius)")
-    names = [d.name for d in drones]
-    if len(set(names)) != len(names):
-        raise ScenarioError(f"{path}: drones: {names!r}: drone names must be unique")
 
     bounds_data = _get(data, "bounds", dict, path)
     _known_fields(bounds_data, "bounds", path, "bounds.")
     bounds = {}
     for axis in ("x", "y"):
         lo_hi = _vector(_get(bounds_data, axis, list, path, "bounds."), 2, path, f"bounds.{axis}")
+        if abs(lo_hi).max() > MAX_LENGTH:
+            raise ScenarioError(f"{path}: bounds.{axis}: {lo_hi.tolist()!r}: a bound beyond {MAX_LENGTH:g} m "
+                                f"(the largest world the planner takes)")
         if lo_hi[0] >= lo_hi[1]:
             raise ScenarioError(f"{path}: bounds.{axis}: {lo_hi.tolist()!r}: lower bound must be below upper")
         bounds[axis] = (float(lo_hi[0]), float(lo_hi[1]))
@@ -877,9 +921,10 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
         name=name, variant=variant, description=str(v.get("description", "")).strip(),
         environment_name=str(env_name), environment=environment, obj=obj, drones=drones,
         start=start, goal=goal, bounds=bounds,
-        goal_radius=_number(v, "goal_radius", path, w, lo=0.0, lo_open=True,
-                            default=_number(data, "goal_radius", path, "", lo=0.0, lo_open=True, default=0.2)),
-        gravity=_number(data, "gravity", path, "", lo=0.0, lo_open=True, default=9.81),
+        goal_radius=_number(v, "goal_radius", path, w, lo=0.0, lo_open=True, hi=MAX_GOAL_RADIUS,
+                            default=_number(data, "goal_radius", path, "", lo=0.0, lo_open=True, default=0.2,
+                                            hi=MAX_GOAL_RADIUS)),
+        gravity=_number(data, "gravity", path, "", lo=0.0, lo_open=True, default=9.81, hi=MAX_GRAVITY),
         max_penetration=_penetration(data, path, environment, obj),
         env_modes=env_modes, require_contact=_get(v, "require_contact", bool, path, w, default=False),
         expect=expect, source=path, options=dict(options))

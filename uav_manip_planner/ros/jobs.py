@@ -35,8 +35,9 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-#: The largest goal radius a request or the ``goal_radius`` parameter may ask for (m, metric (3.9)).
-MAX_GOAL_RADIUS = 1000.0
+from ..errors import InputError
+from ..scenario import MAX_GOAL_RADIUS  # the largest goal radius a request or the goal_radius parameter asks for
+
 #: Requests waiting for answers at once (tickets of queued or running jobs) before new ones are refused.
 MAX_WAITING = 1000
 
@@ -95,8 +96,9 @@ def check_goal_radius(name: str, value: float, zero_means: str) -> None:
                          f"(0: {zero_means})")
 
 
-#: What a refusal calls the poses of a ROS request: they are in the plane's coordinates, not the message's 3D.
-PLANE_NAMES = {"start": "start (x, z, theta in the x-z plane)", "goal": "goal (x, z, theta in the x-z plane)"}
+#: What a refusal calls the poses of a ROS request: in the plane's coordinates, not the message's 3D, whose
+#: z the scenario (its bounds, the rest of the message) calls y.
+PLANE_NAMES = {w: f"{w} (x, z, theta in the x-z plane; z is the scenario's y)" for w in ("start", "goal")}
 
 
 def make_request(scenario, variant: str, planner: str, seed: int, time_limit: float, start, goal,
@@ -433,7 +435,7 @@ class JobRunner:
                 outcome = Outcome(job.request_id, "cancelled", False, why, result, wall)
             else:
                 outcome = Outcome(job.request_id, DONE, bool(result.success), str(result.reason), result, wall)
-        except ValueError as exc:  # refused by the core's own checks before its search
+        except InputError as exc:  # refused by the core's own checks before its search (else a bug: below)
             outcome = Outcome(job.request_id, REJECTED, False, str(exc), None, time.monotonic() - t0)
         except Exception as exc:  # noqa: BLE001 - reported as the outcome, never lost
             self._log(f"request {job.request_id}: internal error: {type(exc).__name__}: {exc}\n"

@@ -1,0 +1,92 @@
+"""``python -m uav_manip_planner.check``: malformed plans named by their field, the other files still
+checked, contacts on no shape, failed plans told as they are (test_cli.py has its exit codes)."""
+import json
+import subprocess
+import sys
+
+from uav_manip_planner.check import check_plan
+
+from conftest import planned
+
+
+def _checker(*paths):
+    return subprocess.run([sys.executable, "-m", "uav_manip_planner.check", *map(str, paths)], capture_output=True,
+                          text=True, timeout=60)
+
+
+def test_the_checker_names_the_field_of_a_malformed_plan_and_checks_the_others(tmp_path):
+    """A plan whose field is missing, malformed or beyond any world is one line on stderr naming the file
+    and the field (flight.document_problem), not a traceback; the files after it are still checked;
+    exit 2 when no plan has violations, 1 when one has."""
+    doc = planned("square_on_surface", "1", "default", 0).document
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(doc))
+
+    def pose(value):
+        return lambda d: d["waypoints"][7].__setitem__("object_pose", value)
+
+    cases = {"nan": (pose([float("nan"), 0.5, 0.0]), "waypoints[7].object_pose: [nan, 0.5, 0.0]"),
+             "huge": (pose([1e308, 0.5, 0.0]), "waypoints[7].object_pose: [1e+308, 0.5, 0.0]"),
+             "text": (pose("abc"), "waypoints[7].object_pose: 'abc'"),
+             "short": (pose([1.0, 2.0]), "waypoints[7].object_pose: [1.0, 2.0]"),
+             "no_drones": (lambda d: d["waypoints"][7].pop("drone_positions"), "waypoints[7].drone_positions: missing"),
+             "one_drone": (lambda d: d["waypoints"][7]["drone_positions"].pop(), "waypoints[7].drone_positions: "),
+             "extra_drone": (lambda d: d["drones"].append(dict(d["drones"][0])), "waypoints[0].drone_positions: "),
+             "no_waypoints": (lambda d: d.pop("waypoints"), "waypoints: missing"),
+             "version": (lambda d: d.__setitem__("version", 99), "version: 99: not a version of the plan contract")}
+    paths = []
+    for name, (change, _) in cases.items():
+        bad = json.loads(json.dumps(doc))
+        change(bad)
+        paths.append(tmp_path / f"{name}.json")
+        paths[-1].write_text(json.dumps(bad))
+    p = _checker(*paths, good)
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+    lines = p.stderr.splitlines()
+    assert len(lines) == len(cases)
+    for line, path, (_, needle) in zip(lines, paths, cases.values()):
+        assert line.startswith(f"{path}: {needle}"), (line, needle)
+    assert p.stdout.strip() == f"{good}: valid"
+    broken = json.loads(json.dumps(doc))
+    broken["waypoints"][3]["thrusts"][0] = [0.0, 0.0]
+    (tmp_path / "broken.json").write_text(json.dumps(broken))
+    p = _checker(paths[0], tmp_path / "broken.json", good)
+    assert p.returncode == 1 and "broken.json: " in p.stdout and f"{good}: valid" in p.stdout
+
+
+def test_the_checker_finds_contacts_on_no_shape(tmp_path):
+    """Contacts on shapes the document's environment does not have (it was emptied) are violations."""
+    doc = planned("square_on_surface", "1", "default", 0).document
+    emptied = json.loads(json.dumps(doc))
+    emptied["environment"] = []
+    assert any("contact at [0.0, 0.0] is on no environment shape" in e for e in check_plan(emptied))
+    (tmp_path / "emptied.json").write_text(json.dumps(emptied))
+    p = _checker(tmp_path / "emptied.json")
+    assert p.returncode == 1 and "on no environment shape" in p.stdout
+
+
+def test_the_checker_finds_a_contact_beside_a_shape_not_on_it():
+    """The table cut short 4.9 mm before the square's left corner: the corner is within the contact
+    margin of the table's corner, but the table is not under it, and a support there holds up a
+    point with nothing under it (contacts.ContactDetector._faces leaves such contacts out)."""
+    doc = planned("square_on_surface", "1", "default", 0).document
+    assert check_plan(doc) == []
+    cut = json.loads(json.dumps(doc))
+    ground = cut["environment"][0]
+    cut["environment"] = [dict(ground, name="near", vertices=[[-1.5, -1.0], [-0.0049, -1.0], [-0.0049, 0.0], [-1.5, 0.0]]),
+                          dict(ground, name="far", vertices=[[0.5, -1.0], [8.0, -1.0], [8.0, 0.0], [0.5, 0.0]])]
+    errs = check_plan(cut)
+    assert any(e.startswith("waypoint 0: ") and "contact at [0.0, 0.0] is on no environment shape along its normal "
+               "[0.0, 1.0] (a shape is within 0.01 m of it, not under it)" in e for e in errs), errs
+
+
+def test_the_checker_says_a_failed_plan_with_waypoints_has_them(tmp_path):
+    """A plan marked failed that has waypoints is said to have them (they are checked), not to have none."""
+    doc = planned("square_on_surface", "1", "default", 0).document
+    failed = dict(doc, success=False, reason="time limit of 20 s reached")
+    (tmp_path / "failed.json").write_text(json.dumps(failed))
+    p = _checker(tmp_path / "failed.json")
+    n = len(doc["waypoints"])
+    assert p.returncode == 0
+    assert p.stdout.strip() == (f"{tmp_path / 'failed.json'}: valid (a failed plan with {n} waypoints: "
+                                "time limit of 20 s reached)")
