@@ -73,8 +73,9 @@ def test_the_checker_finds_a_contact_beside_a_shape_not_on_it():
     assert check_plan(doc) == []
     cut = json.loads(json.dumps(doc))
     ground = cut["environment"][0]
-    cut["environment"] = [dict(ground, name="near", vertices=[[-1.5, -1.0], [-0.0049, -1.0], [-0.0049, 0.0], [-1.5, 0.0]]),
-                          dict(ground, name="far", vertices=[[0.5, -1.0], [8.0, -1.0], [8.0, 0.0], [0.5, 0.0]])]
+    near = [[-1.5, -1.0], [-0.0049, -1.0], [-0.0049, 0.0], [-1.5, 0.0]]
+    far = [[0.5, -1.0], [8.0, -1.0], [8.0, 0.0], [0.5, 0.0]]
+    cut["environment"] = [dict(ground, name="near", vertices=near), dict(ground, name="far", vertices=far)]
     errs = check_plan(cut)
     assert any(e.startswith("waypoint 0: ") and "contact at [0.0, 0.0] is on no environment shape along its normal "
                "[0.0, 1.0] (a shape is within 0.01 m of it, not under it)" in e for e in errs), errs

@@ -80,6 +80,7 @@ def test_no_plan_exits_1_and_still_writes_the_plan(tmp_path):
     (["square_on_surface", "--variant", "7"], "'7'"),
     (["square_on_surface", "--time-limit", "-3"], "--time-limit"),
     ([], "scenario is required"),
+    (["square_on_surface", "--out", ""], "--out: '': an empty path"),
 ])
 def test_bad_input_exits_2_with_the_reason(args, needle, tmp_path):
     p = run("uav-manip-plan", *args, "--out", str(tmp_path / "x"))

@@ -144,6 +144,9 @@ def test_fly_refuses_an_unusable_out_before_flying(tmp_path, plan_doc):
         p = run("uav-manip-fly", str(tmp_path / "plan.json"), "--out", str(out), "--settle", "60", timeout=30)
         _refused(p, f"--out '{out}'", needle)  # a flight with a minute's hold would outlast the timeout
         assert not (tmp_path / "flight.json").exists()
+    p = run("uav-manip-fly", str(tmp_path / "plan.json"), "--out", "", "--settle", "60", timeout=30)
+    assert p.returncode == 2 and "--out: '': an empty path" in p.stderr, p.stderr  # not the plan's folder unasked
+    assert not (tmp_path / "flight.json").exists()
 
 
 def test_fly_bounds_rate_and_settle(tmp_path, plan_doc):

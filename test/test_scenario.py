@@ -111,8 +111,9 @@ BAD = [
     ("a feather", "  mass: 1.0\n", "  mass: 1e-12\n", "object.mass",
      "1e-12: must be at least 0.01 kg (its weight at least 100 times the least force"),
     ("bounds far away", "bounds: {x: [-1, 5]", "bounds: {x: [-1, 1e9]", "bounds.x", "a bound beyond 10000 m"),
-    ("two shapes of one name", "    - {name: ground,", "    - {name: ground, friction: 0.5, vertices: [[-1, -2], [5, -2], "
-     "[5, -1], [-1, -1]]}\n    - {name: ground,", "shapes[1].name", "'ground': given to an environment shape before it"),
+    ("two shapes of one name", "    - {name: ground,",
+     "    - {name: ground, friction: 0.5, vertices: [[-1, -2], [5, -2], [5, -1], [-1, -1]]}\n    - {name: ground,",
+     "shapes[1].name", "'ground': given to an environment shape before it"),
     ("a drone without a name", "{name: d0,", "{name: '',", "drones[0].name", "'': must not be empty"),
 ]
 

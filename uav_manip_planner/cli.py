@@ -72,7 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="goal radius (default: the scenario's)")
     p.add_argument("--qp-backend", default=None,
                    help="daqp (the default), proxsuite or qpsolvers:<solver>")
-    p.add_argument("--out", default=None, help="output folder (default results/SCENARIO-VARIANT-PLANNER-SEED)")
+    p.add_argument("--out", type=command_line.folder, default=None,
+                   help="output folder (default results/SCENARIO-VARIANT-PLANNER-SEED)")
     p.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
     p.add_argument("--live", nargs="?", type=_port, const=8765, default=None, metavar="PORT",
                    help="serve the run over the Foxglove WebSocket protocol on 127.0.0.1 (default port 8765)")

@@ -21,6 +21,14 @@ class Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
+def folder(text: str) -> str:
+    """An argparse type for an output folder: any path but an empty one (which would otherwise stand
+    for the default folder without saying so)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: an empty path (leave the option out for the default folder)")
+    return text
+
+
 def fail(prog: str, message) -> int:
     """One line "PROG: error: MESSAGE" on stderr (the message's whitespace runs as single spaces); 2."""
     sys.stderr.write(f"{prog}: error: {' '.join(str(message).split())}\n")

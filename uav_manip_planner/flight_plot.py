@@ -4,15 +4,14 @@ from __future__ import annotations
 import numpy as np
 
 from .flight import FlightReport
+from .plot import pyplot
 
 
 def plot_flight(doc: dict, report: FlightReport, path: str) -> None:
     """PNG: the scene with the planned (dashed) and flown (solid) object and drone paths and the
     object at the end; below, the object's pose error (3.9) and the largest drone error over time."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
+    plt = pyplot()
     tr = report.trace
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(9, 8), gridspec_kw={"height_ratios": [3, 1]})
     for e in doc["environment"]:

@@ -62,7 +62,7 @@ def _at_most(hi: float, unit: str):
 def build_parser() -> argparse.ArgumentParser:
     p = command_line.Parser(prog=PROG, description=__doc__.splitlines()[0])
     p.add_argument("plan", help="a plan.json (the plan document)")
-    p.add_argument("--out", default=None, help="output folder (default: the plan's folder)")
+    p.add_argument("--out", type=command_line.folder, default=None, help="output folder (default: the plan's folder)")
     p.add_argument("--rate", type=_at_most(MAX_RATE_HZ, "Hz"), default=flight.FlightOptions().rate_hz,
                    help=f"simulation rate in Hz (default 240, at least 240, at most {MAX_RATE_HZ:g})")
     p.add_argument("--settle", type=_at_most(MAX_SETTLE_S, "s"), default=flight.FlightOptions().settle_s,

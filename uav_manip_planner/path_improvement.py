@@ -67,8 +67,9 @@ class PathImprovement:
         friction (|f_t| > (1 - r) mu f_n) takes the least-norm forces of the same modes within
         (1 - r) mu (mechanics.solve_forces_reserved) where there are any, its drones are valid and
         stay within max_drone_jump of the waypoints before and after it (the goal's hold included)
-        and move as :meth:`_taut_moves_ok` lets them. A pivot planned on the edge of its cone slips at the first disturbance; the
-        search keeps the full cone (narrowing it there loses motions the drones need)."""
+        and move as :meth:`_taut_moves_ok` lets them. A pivot planned on the edge of its cone slips
+        at the first disturbance; the search keeps the full cone (narrowing it there loses motions
+        the drones need)."""
         r = self.opt.friction_reserve
         jump = self.opt.max_drone_jump
         for k in range(1, len(path)):
@@ -239,8 +240,8 @@ class PathImprovement:
         each edge, the metric of path_metrics) plus ``switch_cost`` per attachment-mode change
         between consecutive edges (no strained/loose flicker for a small gain, 6.4), in which
         consecutive drone positions stay within max_drone_jump and :meth:`_taut_moves_ok`, the last
-        waypoint's static hold included: dynamic programming over the choices per edge. Quasi-dynamic edges and edges
-        the path runs backwards keep their forces."""
+        waypoint's static hold included: dynamic programming over the choices per edge.
+        Quasi-dynamic edges and edges the path runs backwards keep their forces."""
         n = len(path)
         if n < 2:
             return
@@ -265,7 +266,6 @@ class PathImprovement:
                 if ds.valid and self._slide_holds(st, env + att, lam, ds):
                     options[k].append((env + att, lam, ds))
         hold_at_goal = self.mech.state(self.nodes[path[-1]].pose)
-
 
         def step_cost(a, b, k: int) -> float:
             """Cost of choice b at path index k after choice a at k - 1; inf when the drones jump too

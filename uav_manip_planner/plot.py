@@ -1,6 +1,7 @@
 """PNG pictures of a run: environment, tree, object, drones and cables, start and goal."""
 from __future__ import annotations
 
+import warnings
 from typing import Optional
 
 import numpy as np
@@ -36,11 +37,19 @@ def friction_color(mu: float, mu_max: float = 1.0):
     return matplotlib.colormaps["coolwarm"](min(1.0, max(0.0, mu / mu_max)))
 
 
-def plot_plan(doc: dict, tree: Optional[dict], path: str, max_states: int = 8) -> None:
-    """Write a PNG of the plan document (and tree) to path."""
+def pyplot():
+    """matplotlib's pyplot drawing to files (Agg), without a warning per glyph its font lacks (a shape
+    or drone named in another script: the label shows boxes, plan.json has the name)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    warnings.filterwarnings("ignore", message=r"Glyph \d+ .*missing from font", category=UserWarning)
+    return plt
+
+
+def plot_plan(doc: dict, tree: Optional[dict], path: str, max_states: int = 8) -> None:
+    """Write a PNG of the plan document (and tree) to path."""
+    plt = pyplot()
     from matplotlib.patches import Polygon
 
     fig, ax = plt.subplots(figsize=(10, 5.5), dpi=110)
@@ -69,7 +78,7 @@ def plot_plan(doc: dict, tree: Optional[dict], path: str, max_states: int = 8) -
         obj_path = np.array([w["object_pose"] for w in wps])
         ax.plot(obj_path[:, 0], obj_path[:, 1], color="tab:orange", lw=1.8, zorder=4, label="object path")
         picks = np.unique(np.linspace(0, len(wps) - 1, min(max_states, len(wps))).round().astype(int))
-        cmap = matplotlib.colormaps["viridis"]
+        cmap = plt.colormaps["viridis"]
         for j, k in enumerate(picks):
             w = wps[k]
             col = cmap(j / max(1, len(picks) - 1))
