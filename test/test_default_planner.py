@@ -1,4 +1,5 @@
 """The default planner (report chapter 6): valid plans, bounded drone jumps, cheaper paths."""
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -223,6 +224,36 @@ def test_the_effort_pass_keeps_drone_moves_that_fly():
     assert (moves(free) > np.maximum(0.4, moves(searched)) + 1e-9).any()  # the unbounded pass jumps
     assert (moves(kept) <= np.maximum(0.4, moves(searched)) + 1e-9).all()
     assert not flight.fly(free).success and flight.fly(kept).success
+
+
+def test_samples_in_the_air_are_at_angles_the_drones_can_hold_there():
+    """hang_samples: a box hung from two hooks side by side near one corner is held in the air only
+    about -45 degrees turned (its centre of mass under the hooks): the samples that stay in the air
+    are turned so (within half the angles' spacing), and the search, which spent its nodes sliding
+    the box along the ground, finds the carry over the block within 1500 nodes. A square held by
+    its two top corners keeps a range of angles, and one cable at the top middle only level."""
+    from uav_manip_planner import manifold_planner
+    from uav_manip_planner.planner import make_planner
+    path = str(Path(__file__).parent / "data" / "box_hung_from_one_corner.yaml")
+    sc = api.load_scenario(path, "over-the-block")
+    rrt = make_planner(sc, PLANNERS["default"], sc.start, sc.goal, sc.goal_radius, 0)
+    held = rrt._held_angles()
+    assert held and all(abs(a + math.pi / 4) < 0.2 for a in held), held
+    half = math.pi / manifold_planner.HANG_ANGLES
+    rrt.stats.sampled_nodes = 1  # past the first sample, the goal
+    air = [q for q in (rrt.sample() for _ in range(300)) if not np.array_equal(q, sc.goal) and
+           rrt.mech.detector.rest_height(q[0], q[2]) != q[1]]
+    assert len(air) > 50 and all(min(abs(se2.wrap(q[2] - a)) for a in held) <= half + 1e-12 for q in air)
+    for seed in (0, 1):
+        r = api.plan(sc, seed=seed, options=api.planner_options("default", max_nodes=1500))
+        assert r.success and check_plan(r.document) == [], (seed, r.reason)
+        assert min(w["object_pose"][1] for w in r.document["waypoints"]) >= 0.3 - 0.01  # resting or above
+        assert max(w["object_pose"][1] for w in r.document["waypoints"]) > 0.5 + 0.3  # lifted over the block
+    square = make_planner(api.load_scenario("square_on_surface", "1"), PLANNERS["default"], sc.start, sc.goal, 0.2, 0)
+    assert 0 < len(square._held_angles()) < manifold_planner.HANG_ANGLES
+    single = make_planner(api.load_scenario("square_with_single_drone", "5"), PLANNERS["default"], [1.0, 2.0, 0.0],
+                          [4.0, 2.0, 0.0], 0.2, 0)
+    assert single._held_angles() == [0.0]
 
 
 def test_goal_connection_weighs_the_angle_by_goal_w_r():
@@ -718,12 +749,13 @@ def test_a_goal_no_straight_landing_reaches_is_reached_along_the_contact_manifol
     the plan ends where it entered the radius."""
     from uav_manip_planner.path_improvement import PathImprovement
     sc = api.load_scenario("square_with_single_drone", "5")
-    d = api.plan(sc, seed=11).document
+    options = api.planner_options("default", hang_samples=False)  # the tree of seed 11 as it was found
+    d = api.plan(sc, seed=11, options=options).document
     assert se2.distance(d["waypoints"][-1]["object_pose"], sc.goal) < 1e-3
     assert [c["mode"] for c in d["waypoints"][-1]["contacts"] if c["type"] == "environment"] == ["fixed", "fixed"]
     assert check_plan(d) == []
     monkeypatch.setattr(PathImprovement, "_land_in_moves", lambda self, last, deadline: None)
-    before = api.plan(sc, seed=11).document
+    before = api.plan(sc, seed=11, options=options).document
     assert se2.distance(before["waypoints"][-1]["object_pose"], sc.goal) > 0.1
 
 
@@ -733,13 +765,14 @@ def test_a_landing_that_comes_close_but_not_onto_the_goal_ends_where_it_came_clo
     at that waypoint, held motionless, instead of 0.12 short of the goal: within 0.01 of it and at
     most half as far as where the path entered the goal radius."""
     sc = api.load_scenario("square_with_single_drone", "5")
-    d = api.plan(sc, seed=8).document
+    options = api.planner_options("default", hang_samples=False)  # the tree of seed 8 as it was found
+    d = api.plan(sc, seed=8, options=options).document
     end = d["stats"]["end_goal_distance"]
     assert 1e-3 < end < 0.01
     assert check_plan(d) == []
     from uav_manip_planner.path_improvement import PathImprovement
     monkeypatch.setattr(PathImprovement, "_land_in_moves", lambda self, last, deadline: None)
-    assert api.plan(sc, seed=8).document["stats"]["end_goal_distance"] > max(0.1, 2 * end)
+    assert api.plan(sc, seed=8, options=options).document["stats"]["end_goal_distance"] > max(0.1, 2 * end)
 
 
 def test_a_landing_whose_sliding_contact_leaves_its_surface_is_refused():

@@ -90,9 +90,11 @@ def test_quasi_dynamic_step_respects_cones_and_mode_velocities():
 def _dynamic_plan():
     """The first of the seeds 0-15 whose quasidynamic plan of square_with_single_drone 5 takes a
     quasi-dynamic step (the planner takes one only where no static forces hold the square; seeds 9
-    and 13 of 0-15 do)."""
+    and 13 of 0-15 do, with samples in the air at any angle: with hang_samples they ask for the
+    level hang one cable holds, and none of them does)."""
+    options = api.planner_options("quasidynamic", hang_samples=False)
     for seed in range(16):
-        r = planned("square_with_single_drone", "5", "quasidynamic", seed)
+        r = api.plan("square_with_single_drone", "5", seed=seed, time_limit=120.0, options=options)
         assert r.success, r.reason
         if any("quasi_dynamic" in w for w in r.document["waypoints"]):
             return r

@@ -56,6 +56,9 @@ from .planner import RRT, Node
 from .steering import Steering
 
 
+HANG_ANGLES = 36
+"""hang_samples: the angles, 10 degrees apart, at which whether the drones can hold the object in the air
+is worked out."""
 BALANCE_MIN_NODES = 20
 """balance_samples: below this many nodes a tree's share of contact has nothing to say (its first
 slide alone is all of it)."""
@@ -69,6 +72,7 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
         self._fails: List[int] = [0]
         self._goal_tried = set()  # nodes already extended towards the goal
         self._in_contact = 0  # nodes whose edge moves in contact (balance_samples)
+        self._hang: Optional[List[float]] = None  # hang_samples: the angles held in the air
         w = self.sc.obj.mass + sum(d.mass for d in self.sc.drones)
         self._weight = max(1e-9, w * self.sc.gravity)
 
@@ -133,7 +137,35 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
             y = self.mech.detector.rest_height(q[0], q[2])
             if y is not None and self.in_bounds((q[0], y)):
                 q[1] = y
+                return q
+        if self.opt.hang_samples and not np.array_equal(q, self.goal):
+            held = self._held_angles()
+            if 0 < len(held) < HANG_ANGLES:  # some angles the drones cannot hold the object at in the air
+                step = 2.0 * math.pi / HANG_ANGLES
+                q[2] = se2.wrap(held[self.rng.integers(len(held))] + self.rng.uniform(-0.5, 0.5) * step)
         return q
+
+    def _held_angles(self) -> List[float]:
+        """The angles, of HANG_ANGLES evenly spaced ones and those at which each hook alone holds the
+        object (its centre of mass straight below), at which the cables can hold the object in the
+        air within the drones' thrust and tilt limits (the forces of the relaxed modes,
+        Mechanics.relaxed_modes, within the limits, high above the world; two QPs an angle, where
+        the drones' placement is not tried): worked out at the first sample that needs them."""
+        if self._hang is None:
+            top = max([float(np.max(s.vertices[:, 1])) for s in self.sc.environment] + [self.sc.bounds["y"][1]])
+            high = top + 2.0 * self.mech.bodies.obj_reach + max(d.cable_length for d in self.sc.drones) + 1.0
+            x = 0.5 * sum(self.sc.bounds["x"])
+            com = self.sc.obj.com  # and the angles each hook alone holds it at: the centre of mass under it
+            angles = [-math.pi + (k + 0.5) * 2.0 * math.pi / HANG_ANGLES for k in range(HANG_ANGLES)] + \
+                [se2.wrap(-math.pi / 2 - math.atan2(com[1] - d.attachment[1], com[0] - d.attachment[0]))
+                 for d in self.sc.drones]
+            self._hang = []
+            for a in dict.fromkeys(angles):  # hooks side by side hold it at one angle
+                st = self.mech.state([x, high, a])
+                modes = self.mech.relaxed_modes(st)
+                if modes is not None and self.mech.solve_forces_within_limits(st, modes) is not None:
+                    self._hang.append(a)
+        return self._hang
 
     def expand(self, q_rand, deadline) -> List[int]:
         """Extend towards the sample; then, from the new node closest to the goal, towards the goal,

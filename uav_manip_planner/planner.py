@@ -88,6 +88,7 @@ class PlannerOptions:
     stable_slides: bool = False
     lean_cables: bool = False
     lighten_jump: float = 0.0  # the passes after the search move a taut drone at most this far (0: unbounded)
+    hang_samples: bool = False  # samples in the air at angles the drones can hold the object at there
 
     def with_overrides(self, **kw) -> "PlannerOptions":
         """A copy with the given options; ValueError naming the option, the value and why, for an
@@ -171,7 +172,8 @@ PLANNERS: Dict[str, PlannerOptions] = {
                               merge_radius=0.02, event_goals=20, event_radius=3.0,
                               shortcut_events=True, level_landing=0.1, even_steps=True, lift_steer=True,
                               goal_landing=True, friction_reserve=0.2, balance_samples=True,
-                              stable_slides=True, lean_cables=True, lighten_jump=0.4),
+                              stable_slides=True, lean_cables=True, lighten_jump=0.4,
+                              hang_samples=True),
 }
 # The quasi-dynamic option (6.5): the default planner, and where no static forces hold the object at a
 # step, the forces that give it the step's motion (steering.Steering.quasi_dynamic_step).
