@@ -173,3 +173,20 @@ def test_a_corner_short_of_a_table_is_not_held_up_by_it(short):
     assert sorted(round(float(c.point[0]), 6) for c in cs.contacts) == pytest.approx([-0.5, 2.0 - x], abs=1e-6)
     over = det.detect([2.1 + 0.01, 0.5, 0.0])  # the corner 1 cm over the far table
     assert {sc.environment[c.shape].name for c in over.contacts} == {"near", "far"}
+
+
+def test_the_depth_alone_is_the_detections_depth():
+    """ContactDetector.depth (the planner's tests between its probes) gives detect's max_depth
+    without its contacts: the same on poses resting, sunk, turned and in the air."""
+    sc = load_scenario("terrain_crossing", "free")
+    det, fresh = ContactDetector(sc), ContactDetector(sc)
+    rng = np.random.default_rng(5)
+    deep = 0
+    for _ in range(300):
+        x, th = rng.uniform(-1.0, 9.0), rng.uniform(-math.pi, math.pi)
+        rest = det.rest_height(x, th)
+        q = [x, (rest if rest is not None else 1.0) + rng.choice([0.0, -0.003, -0.02, -0.2, 0.05]), th]
+        d = fresh.depth(q)  # before any detection of the pose: computed, not remembered
+        assert d == det.detect(q).max_depth
+        deep += d > 0.01
+    assert deep > 50

@@ -279,6 +279,33 @@ def _slide_from_the_start():
     return rrt, st, env, rrt.mech.solve_velocity(st, env, rrt.steer(st.q, rrt.goal))
 
 
+def test_a_motion_is_tested_at_the_poses_the_checker_tests():
+    """An overlap deeper than max_penetration that only the checker's poses of an edge would see
+    (check.SUBSTEPS equal parts of it), between the planner's probes every collision_substep, makes
+    the motion not clear: the planner tests those poses too (steering.SWEEP_STEPS). A detector that
+    reports 2 cm of overlap only where the square's centre is between 0.61 and 0.615 (the checker's
+    pose 5/8 of the slide's step from 0.5 to 0.65, 0.6125; its probes at 0.6 and 0.65) stands in
+    for a shape the object's corner cuts between the probes (wall_crossing over seed 16: the box's
+    corner 1.1 cm into the wall's top corner between two waypoints)."""
+    from uav_manip_planner import check, steering
+    from uav_manip_planner.contacts import ContactSet
+    assert steering.SWEEP_STEPS == check.SUBSTEPS
+    rrt, st, env, v_o = _slide_from_the_start()
+    dt = rrt.opt.step / rrt.twist_norm(v_o)  # one step: 0.15 along x, probed every 0.05
+    det = rrt.mech.detector
+    real, real_depth = det.detect, det.depth
+    cut = lambda q: 0.61 < q[0] < 0.615  # noqa: E731
+
+    def detect(q):
+        cs = real(q)
+        return ContactSet(cs.contacts, 0.02) if cut(q) else cs
+    assert rrt._scan(st, v_o, dt) == (None, True)
+    det.detect, det.depth = detect, lambda q: 0.02 if cut(q) else real_depth(q)
+    assert rrt._scan(st, v_o, dt) == (None, False)
+    det.detect, det.depth = real, real_depth
+    assert all(det.depth(q) == real(q).max_depth for q in ([0.5, 0.5, 0.0], [0.6, 0.49, 0.1], [0.6, 0.2, 0.0]))
+
+
 def test_extension_stops_before_its_cost_bound():
     """A shortcut attempt (extend_along with max_cost) adds no node whose cost reaches the bound,
     and up to the bound the same nodes as the unbounded extension."""

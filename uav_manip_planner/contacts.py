@@ -167,29 +167,10 @@ class ContactDetector:
         for k in range(len(self.shapes)):
             for idx, cps in self._collisions(k):
                 nx, ny = -cps.normal.x, -cps.normal.y  # world normal into the object
-                if nx * nx + ny * ny < 0.25:
-                    # pymunk gives no normal (and distance 0) where the two centres coincide: a deep
-                    # overlap whose depth only the separating axes tell; no contact to use there
-                    r_t = rotation(th).T
-                    world = self._object_polys[k] @ r_t + (x, y)
-                    axes = np.vstack([self._object_normals[k] @ r_t, self._env_normals[idx]])
-                    max_depth = max(max_depth, sat_depth(world, self._env_polys[idx], axes))
-                    continue
-                sat = None
-                for pt in cps.points[0:cps.count]:
-                    depth = -(pt.distance + self.margin)
-                    if depth > self._check_depth:
-                        # pymunk can report a whole shape's width as the depth where an object corner
-                        # meets an environment corner exactly; the depth of two convex polygons is the
-                        # least overlap over their edge normals (separating axes), never more. Up to
-                        # the margin or the scenario's tolerance, pymunk's depth stands.
-                        if sat is None:
-                            r_t = rotation(th).T
-                            world = self._object_polys[k] @ r_t + (x, y)
-                            axes = np.vstack([self._object_normals[k] @ r_t, self._env_normals[idx]])
-                            sat = sat_depth(world, self._env_polys[idx], axes)
-                        depth = min(depth, sat)
+                for depth, pt in self._depths(k, idx, cps, x, y, th):
                     max_depth = max(max_depth, depth)
+                    if pt is None:
+                        continue
                     px, py = pt.pointA.x + self.margin * nx, pt.pointA.y + self.margin * ny
                     if self._internal(px, py, nx, ny) or not self._faces(idx, px, py, nx, ny):
                         continue
@@ -203,6 +184,45 @@ class ContactDetector:
             ct.point = np.array([c * dx + s * dy, -s * dx + c * dy])
             ct.normal = np.array([c * nx + s * ny, -s * nx + c * ny])
         return ContactSet(found, max_depth)
+
+    def depth(self, q) -> float:
+        """The deepest overlap at pose q, as :meth:`detect`'s ``max_depth``, without building its
+        contacts (the planner's test of a motion between its probes, steering.Steering._scan)."""
+        x, y, th = float(q[0]), float(q[1]), float(q[2])
+        if (x, y, th) in self._memo:
+            return self._memo.get((x, y, th)).max_depth
+        _cp.cpBodySetPosition(self._body_c, (x, y))
+        _cp.cpBodySetAngle(self._body_c, th)
+        return max([0.0] + [d for k in range(len(self.shapes)) for idx, cps in self._collisions(k)
+                            for d, _ in self._depths(k, idx, cps, x, y, th)])
+
+    def _depths(self, k: int, idx: int, cps, x: float, y: float, th: float) -> list:
+        """(overlap depth, chipmunk's point) of each contact point of object polygon k and environment
+        shape idx at the body's pose (x, y, th): -(distance + margin), never more than the
+        separating-axis depth; where chipmunk gives no normal, one (depth, None)."""
+        if cps.normal.x ** 2 + cps.normal.y ** 2 < 0.25:
+            # pymunk gives no normal (and distance 0) where the two centres coincide: a deep
+            # overlap whose depth only the separating axes tell; no contact to use there
+            return [(self._sat_depth(k, idx, x, y, th), None)]
+        out, sat = [], None
+        for pt in cps.points[0:cps.count]:
+            depth = -(pt.distance + self.margin)
+            if depth > self._check_depth:
+                # pymunk can report a whole shape's width as the depth where an object corner
+                # meets an environment corner exactly; the depth of two convex polygons is the
+                # least overlap over their edge normals (separating axes), never more. Up to
+                # the margin or the scenario's tolerance, pymunk's depth stands.
+                sat = self._sat_depth(k, idx, x, y, th) if sat is None else sat
+                depth = min(depth, sat)
+            out.append((depth, pt))
+        return out
+
+    def _sat_depth(self, k: int, idx: int, x: float, y: float, th: float) -> float:
+        """The separating-axis overlap depth of object polygon k at (x, y, th) and environment shape idx."""
+        r_t = rotation(th).T
+        world = self._object_polys[k] @ r_t + (x, y)
+        axes = np.vstack([self._object_normals[k] @ r_t, self._env_normals[idx]])
+        return sat_depth(world, self._env_polys[idx], axes)
 
     def _pressed_on(self, ct: Contact) -> None:
         """Give the contact the friction of the shape it presses on: the shape under its point (the

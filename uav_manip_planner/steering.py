@@ -64,6 +64,9 @@ _EVENT_BISECTIONS = 12  # halvings of a probe interval that finds a contact even
 #: matter of millimetres the drones do not have (a beam's corner skimmed 0.3 mm over a platform's and
 #: snagged on it in flight).
 KNIFE_EDGE = 1e-3
+#: Into how many equal parts the checker cuts the object's motion from one waypoint to the next to test
+#: its overlap (check.SUBSTEPS): the planner tests those poses too (Steering._scan).
+SWEEP_STEPS = 8
 
 
 class Steering:
@@ -403,11 +406,17 @@ class Steering:
     def _scan(self, st: PoseState, v, dt_max: float) -> Tuple[Optional[float], bool]:
         """Walk the motion st.q exp(t v), 0 < t <= dt_max, every ``collision_substep``: returns
         (the earliest time a new environment contact touches, by bisection, or None; whether the
-        motion up to then stays within max_penetration)."""
+        motion up to then stays within max_penetration, at the probes and at the poses the checker
+        tests of the edge that ends there: SWEEP_STEPS equal parts of it, check.SUBSTEPS)."""
         def probe(t: float):
             q = se2.integrate(st.q, v, t)
             cs = self.mech.detector.detect(q)
             return _touches_new(st, q, cs), cs.max_depth
+
+        def swept(end: float) -> bool:  # the checker's poses of the edge from st.q to the pose at end
+            depth = self.mech.detector.depth
+            return all(depth(se2.integrate(st.q, v, end * i / SWEEP_STEPS)) <= self.sc.max_penetration
+                       for i in range(1, SWEEP_STEPS))
         k = max(1, int(math.ceil(self.twist_norm(v) * dt_max / self.opt.collision_substep)))
         lo = 0.0
         for i in range(1, k + 1):
@@ -417,11 +426,11 @@ class Steering:
                 for _ in range(_EVENT_BISECTIONS):
                     mid = 0.5 * (lo + hi)
                     lo, hi = (lo, mid) if probe(mid)[0] else (mid, hi)
-                return hi, probe(hi)[1] <= self.sc.max_penetration
+                return hi, probe(hi)[1] <= self.sc.max_penetration and swept(hi)
             if depth > self.sc.max_penetration:
                 return None, False
             lo = hi
-        return None, True
+        return None, swept(dt_max)
 
     def _meets_on_corners(self, old: PoseState, new: PoseState) -> bool:
         """Whether a contact the new state has and the old one does not puts a corner of the object
