@@ -25,7 +25,9 @@ effort pass of 6.3).
   towards poses the world holds, and the rest in the air lead it over
   obstacles. With ``balance_samples``, samples stay in the air while more
   than that share of the tree's edges move in contact: a tree that has
-  filled the ground in front of an obstacle grows upwards.
+  filled the ground in front of an obstacle grows upwards. With
+  ``hang_samples``, a sample in the air is turned to an angle the drones can
+  hold the object at there (a box hung by one corner: about 45 degrees).
 - Goal connection. After each extension towards a sample, the new node
   closest to the goal (angle weighted twice, ``goal_w_r``) is extended
   towards the goal. Such an extension stops
@@ -161,6 +163,8 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
                  for d in self.sc.drones]
             self._hang = []
             for a in dict.fromkeys(angles):  # hooks side by side hold it at one angle
+                if self.out_of_time():  # hundreds of drones: the search ends anyway
+                    break
                 st = self.mech.state([x, high, a])
                 modes = self.mech.relaxed_modes(st)
                 if modes is not None and self.mech.solve_forces_within_limits(st, modes) is not None:

@@ -13,7 +13,8 @@ Mixed into manifold_planner.ManifoldRRT: the methods use its tree (``nodes``, ``
   been travelled. Every step adds a node
   (waypoints ``step`` apart in the metric (3.9), ``translation_step`` apart
   where the object does not turn) and every step's motion is checked for
-  overlap at ``collision_substep`` intervals.
+  overlap at ``collision_substep`` intervals and at the poses the checker
+  tests of it (``SWEEP_STEPS``).
 - Smooth drone motion (6.4). The attachment modes of the previous edge are
   tried first (no strained/loose flicker where a steady choice exists), a
   loose drone keeps its position, and no drone moves more than
