@@ -50,6 +50,7 @@ class Client:
 
     def close(self):
         self.executor.shutdown(timeout_sec=1.0)
+        self._spin.join(timeout=5.0)  # its spin out of the wait set before the node's handles go
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
 
