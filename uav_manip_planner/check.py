@@ -639,6 +639,7 @@ def main(argv=None) -> int:
     not be checked as a plan."""
     import argparse
     import os
+    from .command_line import internal_error
     from .plan_document import document_problem
     parser = argparse.ArgumentParser(prog="python -m uav_manip_planner.check",
                                      description="Re-check plan documents (plan.json) against the plan "
@@ -668,8 +669,7 @@ def main(argv=None) -> int:
         except Exception as e:  # noqa: BLE001 - a bug of the checker: one line, the others still checked
             if os.environ.get("UAV_MANIP_TRACEBACK"):
                 raise
-            print(f"{path}: internal error: {type(e).__name__}: {' '.join(str(e).split())[:300]} "
-                  f"(UAV_MANIP_TRACEBACK=1 shows where)", file=sys.stderr)
+            print(f"{path}: {internal_error(e)}", file=sys.stderr)
             crashed += 1
             continue
         n = len(doc["waypoints"])

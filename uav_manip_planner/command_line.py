@@ -49,6 +49,11 @@ def run(prog: str, body: Callable[[Optional[List[str]]], int], argv: Optional[Li
     except Exception as e:  # noqa: BLE001 - a bug: one line, the traceback on request
         if os.environ.get("UAV_MANIP_TRACEBACK"):
             raise
-        sys.stderr.write(f"{prog}: internal error: {type(e).__name__}: {' '.join(str(e).split())[:300]} "
-                         f"(UAV_MANIP_TRACEBACK=1 shows where)\n")
+        sys.stderr.write(f"{prog}: {internal_error(e)}\n")
         return 3
+
+
+def internal_error(e: BaseException) -> str:
+    """A bug's one line: "internal error: TYPE: MESSAGE (UAV_MANIP_TRACEBACK=1 shows where)"."""
+    return (f"internal error: {type(e).__name__}: {' '.join(str(e).split())[:300]} "
+            f"(UAV_MANIP_TRACEBACK=1 shows where)")

@@ -16,8 +16,8 @@ from typing import Any, Optional
 import numpy as np
 
 from . import timing
-from .scenario import (MAX_FORCE, MAX_FRICTION, MAX_GOAL_RADIUS, MAX_GRAVITY, MAX_LENGTH, MAX_MASS, MAX_RATE,
-                       ScenarioError, _polygon)
+from .scenario import (ATT_MODES, ENV_MODES, MAX_FORCE, MAX_FRICTION, MAX_GOAL_RADIUS, MAX_GRAVITY, MAX_LENGTH,
+                       MAX_MASS, MAX_RATE, ScenarioError, _polygon, _show)
 
 FORMAT = "uav_manip_planner/plan"
 VERSION = 1
@@ -27,8 +27,6 @@ MAX_COORDINATE = 1e6
 """m (and rad for an angle): a plan's coordinates are at most this in magnitude, far beyond any world the
 planner takes (scenario.MAX_LENGTH, 1e4 m) and near enough that distances, areas and times stay exact in
 floats (a pose of 1e308 overflows them)."""
-ENVIRONMENT_MODES = ("fixed", "left-slide", "right-slide", "separate")
-CABLE_MODES = ("strained", "loose")
 
 
 def _numbers(value, shape) -> bool:
@@ -43,12 +41,6 @@ def _numbers(value, shape) -> bool:
             return False
     return isinstance(value, (list, tuple, np.ndarray)) and (shape[0] is None or len(value) == shape[0]) and \
         all(_numbers(v, shape[1:]) for v in value)
-
-
-def _show(value) -> str:
-    """A value for a message: its repr, cut to one readable line."""
-    text = repr(value)
-    return text if len(text) <= 120 else text[:117] + "..."
 
 
 def _field_problem(holder, path: str, key: str, shape=(), what: str = "a number", lo=None, lo_open=False,
@@ -225,7 +217,7 @@ def _waypoint_problem(w, where: str, n: int) -> Optional[str]:
         kind = c.get("type") if isinstance(c, dict) else None
         if kind not in ("environment", "attachment"):
             return f"{at}: {_show(c)}: must be a contact of type environment or attachment"
-        modes = ENVIRONMENT_MODES if kind == "environment" else CABLE_MODES
+        modes = ENV_MODES if kind == "environment" else ATT_MODES
         if c.get("mode") not in modes:
             return f"{at}.mode: {_show(c.get('mode'))}: must be one of {', '.join(modes)} ({kind} contact)"
         problem = _first((

@@ -31,7 +31,7 @@ import numpy as np
 from . import se2
 from .errors import InputError
 from .mechanics import DroneState, Mechanics, Modes, PoseState
-from .qp import QPSolver
+from .qp import QPSolver, backend_problem
 from .scenario import Scenario
 
 
@@ -148,14 +148,16 @@ def _range_problem(name: str, value) -> Optional[str]:
     return None if value >= 0 else "must be >= 0"
 
 
+#: The searches: the report's chapter 4 as written, and its chapter 6 (manifold_planner.py).
+ALGORITHMS = ("report", "manifold")
+
+
 def _choice_problem(name: str, value) -> Optional[str]:
-    """Why a string option names nothing the planner has, or None (whether a qpsolvers solver is
-    installed is the QP layer's to say, when it is built)."""
-    if name == "algorithm" and value not in ("report", "manifold"):
+    """Why a string option names nothing the planner has, or None."""
+    if name == "algorithm" and value not in ALGORITHMS:
         return "must be 'report' (the report's chapter 4) or 'manifold' (its chapter 6)"
-    if name == "qp_backend" and isinstance(value, str) and value not in ("daqp", "proxsuite") and \
-            not (value.startswith("qpsolvers:") and len(value) > len("qpsolvers:")):
-        return "must be 'daqp', 'proxsuite' or 'qpsolvers:<solver>'"
+    if name == "qp_backend" and isinstance(value, str):
+        return backend_problem(value)
     return None
 
 
@@ -508,6 +510,7 @@ def make_planner(scenario: Scenario, options: PlannerOptions, start, goal, goal_
     if options.algorithm == "manifold":
         from .manifold_planner import ManifoldRRT
         return ManifoldRRT(scenario, options, start, goal, goal_radius, seed, mechanics)
-    if options.algorithm != "report":
-        raise InputError(f"planner option algorithm: {options.algorithm!r}: use 'report' or 'manifold'")
+    problem = _choice_problem("algorithm", options.algorithm)  # options made without with_overrides
+    if problem:
+        raise InputError(f"planner option algorithm: {options.algorithm!r}: {problem}")
     return RRT(scenario, options, start, goal, goal_radius, seed, mechanics)

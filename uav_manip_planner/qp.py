@@ -31,6 +31,14 @@ PROXSUITE_MAX_ITER = 300
 BACKENDS = ("daqp", "proxsuite", "qpsolvers:<solver>")
 
 
+def backend_problem(backend: str) -> Optional[str]:
+    """Why ``backend`` names no backend (daqp, proxsuite, qpsolvers:<solver>), or None; whether the
+    solver qpsolvers is to use is installed is QPSolver's to say, when it is built."""
+    if backend in ("daqp", "proxsuite") or (backend.startswith("qpsolvers:") and len(backend) > len("qpsolvers:")):
+        return None
+    return "must be 'daqp', 'proxsuite' or 'qpsolvers:<solver>'"
+
+
 @dataclass
 class QPStats:
     """Counts and time of QP solves (the benchmark reports microseconds per QP)."""
@@ -60,7 +68,7 @@ class QPSolver:
     _cache: Dict[Tuple[int, int, int], object] = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
-        if self.backend not in ("daqp", "proxsuite") and not self.backend.startswith("qpsolvers:"):
+        if backend_problem(self.backend):
             raise InputError(f"QP backend {self.backend!r}: use one of {', '.join(BACKENDS)}")
         if self.backend.startswith("qpsolvers:"):
             import qpsolvers

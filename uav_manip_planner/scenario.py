@@ -497,9 +497,8 @@ MAX_RATE = 1e3  # m/s, m/s^2: a drone's speed and acceleration
 MAX_GOAL_RADIUS = 1000.0  # m: also a request's (the command line's --goal-radius, the planner node's)
 
 
-def _number(d, key, path, where, lo=None, lo_open=False, default: Any = ..., hi=None, why: str = "") -> float:
-    """The number at d[key], finite, at least lo (above it with lo_open) and at most hi (``why``: what
-    the upper limit is, for the message)."""
+def _number(d, key, path, where, lo=None, lo_open=False, default: Any = ..., hi=None) -> float:
+    """The number at d[key], finite, at least lo (above it with lo_open) and at most hi."""
     v = _get(d, key, float, path, where, default)
     if not math.isfinite(v):
         raise ScenarioError(f"{path}: {where}{key}: {v!r}: must be finite")
@@ -507,7 +506,7 @@ def _number(d, key, path, where, lo=None, lo_open=False, default: Any = ..., hi=
         rel = ">" if lo_open else ">="
         raise ScenarioError(f"{path}: {where}{key}: {v!r}: must be {rel} {lo}")
     if hi is not None and v > hi:
-        raise ScenarioError(f"{path}: {where}{key}: {v:g}: must be at most {hi:g}{f' ({why})' if why else ''}")
+        raise ScenarioError(f"{path}: {where}{key}: {v:g}: must be at most {hi:g}")
     return v
 
 
@@ -790,8 +789,8 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     com = sum(c * a for c, a in cas) / total
     mass = _number(obj_data, "mass", obj_path, obj_where, lo=0.0, lo_open=True, hi=MAX_MASS)
     if mass < MIN_OBJECT_MASS:
-        raise ScenarioError(f"{obj_path}: {obj_where}mass: {mass:g}: must be at least {MIN_OBJECT_MASS:g} kg (its weight "
-                            f"at least 100 times the least force a contact or a cable carries, 1 mN)")
+        raise ScenarioError(f"{obj_path}: {obj_where}mass: {mass:g}: must be at least {MIN_OBJECT_MASS:g} kg "
+                            f"(its weight at least 100 times the least force a contact or a cable carries, 1 mN)")
     second = sum(polygon_second_moment(p) for p in polygons)  # about the body origin, per unit density
     inertia = mass * (second / total - float(com @ com))
     obj = ManipulableObject(name=str(obj_name), mass=mass, polygons=polygons, com=com, inertia=inertia,
