@@ -234,6 +234,36 @@ def test_two_clients_with_different_planners_get_their_own(ros_env, planner, int
         cv.path_from_msg(results[0].object_path).tolist() != cv.path_from_msg(results[1].object_path).tolist()
 
 
+def test_goals_sent_back_to_back_are_planned_in_the_order_sent(planner, client, interfaces):
+    """Five goals sent at once by one client: the node plans them in the order they were sent (the accept
+    callback submits each goal before the next one is taken), and each result is its own seed's plan."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from uav_manip_planner.ros import common
+
+    Action = interfaces["action"]
+    sc = api.load_scenario(SCENARIO, VARIANT)
+    statuses = []
+    client.node.create_subscription(DiagnosticStatus, "/manip_planner/status", statuses.append,
+                                    common.latched_qos(100))
+    action = client.action(Action, f"/manip_planner/{NAME}")
+    seeds = list(range(101, 106))   # seeds no other test asks for: none is answered from the cache
+    sends = [action.send_goal_async(_request(Action.Goal, sc.start, sc.goal, seed=s)) for s in seeds]
+    handles = [_wait(f, 20.0) for f in sends]
+    assert all(h.accepted for h in handles)
+    results = [_wait(h.get_result_async(), 60.0).result for h in handles]
+    planned = []
+    for st in list(statuses):
+        values = {kv.key: kv.value for kv in st.values}
+        if values.get("state") == "planning" and st.message.endswith(": planning"):
+            planned += [s for s in seeds if f" seed={s} " in values["request"] + " "]
+    assert planned == seeds, [st.message for st in statuses]
+    for s, res in zip(seeds, results):
+        ref = api.plan(SCENARIO, VARIANT, seed=s, time_limit=60.0)
+        assert res.error_code == (Action.Result.SUCCESS if ref.success else Action.Result.NO_PLAN), res.message
+        assert res.tree_nodes == ref.document["stats"]["tree_nodes"]
+
+
 def test_action_feedback_every_half_second_and_cancel_within_half_a_second(ros_env, tmp_path, interfaces):
     """A search with no plan (a wall): feedback at least 3 times in 1.6 s, with growing elapsed time; a cancel
     ends the goal (CANCELED, error code CANCELLED) within 0.5 s and ~/status says so (not "planning" to

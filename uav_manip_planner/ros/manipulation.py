@@ -15,6 +15,10 @@ answer, different ones queue. The answer's paths are the node's published
 ones (:mod:`uav_manip_planner.messages`), so waypoint k has the same stamp on
 every path and topic.
 
+Goals are submitted to the worker in the order the node accepts them: the
+action server's callbacks (goal, accept, cancel) run one at a time in a
+mutually exclusive group, and the accept callback submits the goal before the
+next goal is taken; only the wait for the result runs in the execute callback.
 Cancelling a goal detaches it from its job within ``POLL_PERIOD_S``; the
 search stops when no other request waits for it (``jobs.Ticket.cancel``).
 """
@@ -30,7 +34,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Path
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.task import Future
 
 from uav_manip_msgs.action import PlanManipulation as PlanAction
@@ -80,12 +84,15 @@ class ManipulationServer:
         self._cb = ReentrantCallbackGroup()
         name = f"{node.get_fully_qualified_name().rstrip('/')}/{NAME}"
         self._goals: Dict[int, _Goal] = {}   # by id() of the goal handle
+        self._submitted: Dict[int, Tuple[Optional[Any], Optional[Tuple[int, str]]]] = {}  # accepted, not executed
         self._wake = node.create_guard_condition(lambda: None, callback_group=self._cb)
         self._service = node.create_service(PlanService, name, self._on_service, callback_group=self._cb,
                                             qos_profile=common.service_qos())
         self._action = ActionServer(node, PlanAction, name, execute_callback=self._execute,
                                     goal_callback=lambda goal: GoalResponse.ACCEPT,
-                                    cancel_callback=lambda handle: CancelResponse.ACCEPT, callback_group=self._cb)
+                                    handle_accepted_callback=self._accepted,
+                                    cancel_callback=lambda handle: CancelResponse.ACCEPT,
+                                    callback_group=MutuallyExclusiveCallbackGroup())
         self._timer = node.create_timer(POLL_PERIOD_S, self._poll, callback_group=self._cb)
         self.name = name
 
@@ -225,10 +232,20 @@ class ManipulationServer:
 
     # ------------------------------------------------------------------ the action
 
+    def _accepted(self, handle) -> None:
+        """An accepted goal is submitted here, in the order of acceptance, and then executed."""
+        try:
+            self._submitted[id(handle)] = self._submit(handle.request)
+        except Exception as exc:  # noqa: BLE001 - the execute callback answers it
+            self._node.get_logger().error(f"{NAME} goal failed: {type(exc).__name__}: {exc}\n"
+                                          f"{traceback.format_exc()}")
+            self._submitted[id(handle)] = (None, (Codes.INTERNAL, f"{type(exc).__name__}: {exc}"))
+        handle.execute()
+
     async def _execute(self, handle):
         result = PlanAction.Result()
         try:
-            ticket, refusal = self._submit(handle.request)
+            ticket, refusal = self._submitted.pop(id(handle))
             if ticket is None:
                 handle.abort()
                 return self._fill(result, refusal=refusal)
