@@ -329,8 +329,50 @@ def test_a_shortcut_onto_the_goal_needs_its_static_hold():
     landed = rrt.connect(0, rrt.nodes[b].pose, None)
     assert landed and np.array_equal(rrt.nodes[landed[-1]].pose, rrt.nodes[b].pose)
     rrt._truncate(size)
-    rrt.mech.static_hold = lambda *args: None  # a goal nothing can hold
+    rrt.mech.static_hold = lambda *args, **kwargs: None  # a goal nothing can hold
     assert rrt.connect(0, rrt.nodes[b].pose, None) is None and len(rrt.nodes) == size
+
+
+def test_the_last_hold_keeps_a_pulling_drone_where_its_motion_left_it():
+    """ell_bracket slide: the last edge drags the bracket 0.2 m on taut cables; the goal's hold may
+    loosen them, but its drones are where that motion leaves them (a cable length from their hooks
+    at the goal), not at the edge's start, where they were slack 0.2 m from the load and the flown
+    bracket stopped 0.11 short of the plan (over the 0.1 tracking limit). Flown, it passes."""
+    from uav_manip_planner import flight
+    r = api.plan("ell_bracket", "slide", planner="default", seed=0)
+    assert r.success and check_plan(r.document) == []
+    wps, drones = r.document["waypoints"], r.document["drones"]
+    before, last = wps[-2], wps[-1]
+    assert se2.distance(before["object_pose"], last["object_pose"], 1.0) > 0.05  # the last edge moves the load
+    q = np.asarray(last["object_pose"])
+    rot = np.array([[math.cos(q[2]), -math.sin(q[2])], [math.sin(q[2]), math.cos(q[2])]])
+    pulled = [c["drone"] for c in before["contacts"] if c["type"] == "attachment" and c["mode"] == "strained"]
+    assert pulled
+    for j in pulled:
+        hook = q[:2] + rot @ np.asarray(drones[j]["attachment"])
+        assert abs(np.linalg.norm(np.asarray(last["drone_positions"][j]) - hook) - drones[j]["cable_length"]) < 1e-5
+    report = flight.fly(r.document)
+    assert report.success, report.reason
+
+
+def test_carried_drones_follow_their_hooks_on_taut_cables_only():
+    """Mechanics.carried: a strained cable's drone moves with its hook (turned and moved), its cable's
+    direction kept and 1 um inside its length; a loose one stays; no edge, no change."""
+    sc = api.load_scenario("square_on_surface", "1")
+    mech = Mechanics(sc)
+    q0, q1 = np.array([1.0, 0.3, 0.0]), np.array([1.4, 0.5, 0.3])
+    s0, s1 = mech.state(q0), mech.state(q1)
+    att = np.array([d.attachment for d in sc.drones])
+    rot = lambda a: np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    hooks0, hooks1 = q0[:2] + att @ rot(q0[2]).T, q1[:2] + att @ rot(q1[2]).T
+    lengths = np.array([d.cable_length for d in sc.drones])
+    up = np.array([[-0.6, 0.8], [0.0, 1.0]])
+    previous = hooks0 + lengths[:, None] * up
+    modes = ("fixed",) * len(s0.env) + ("strained", "loose")
+    out = mech.carried(s1, modes, previous, q0)
+    np.testing.assert_allclose(out[0], hooks1[0] + (lengths[0] - 1e-6) * up[0], atol=1e-12)
+    np.testing.assert_allclose(out[1], previous[1], atol=0)
+    assert mech.carried(s1, None, previous, q0) is previous and mech.carried(s1, modes, previous, None) is previous
 
 
 def test_the_goal_hold_is_within_the_drone_jump():

@@ -583,8 +583,44 @@ class Mechanics:
         """The report's validity modes: every environment contact fixed, every cable strained."""
         return ("fixed",) * len(state.env) + ("strained",) * len(state.att)
 
+    def end_hold(self, state: PoseState, modes: Optional[Modes], previous: Optional[np.ndarray],
+                 previous_pose=None, max_jump: float = math.inf):
+        """The motionless hold (:meth:`static_hold`) at the end of an edge: the plan's last waypoint.
+
+        ``previous`` are the drones of the edge into the state (placed where it starts, at
+        ``previous_pose``) and ``modes`` its modes. A loose cable of the hold keeps its drone where
+        the edge's motion leaves it (:meth:`carried`), not where the edge started: a drone that
+        pulled the load along its last edge has moved with it, and a hold with its drone still at
+        the edge's start would have the load moved by a slack cable (docs/decisions.md, "The last
+        waypoint's hold where the last motion ends")."""
+        keep = self.carried(state, modes, previous, previous_pose)
+        return self.static_hold(state, previous, max_jump, previous_pose, keep=keep)
+
+    def carried(self, state: PoseState, modes: Optional[Modes], previous: Optional[np.ndarray],
+                previous_pose=None) -> Optional[np.ndarray]:
+        """Where an edge's motion from ``previous_pose`` to the state leaves its drones ``previous``:
+        a drone whose cable the edge strains follows its hook (its cable's direction kept), 1 um
+        inside its cable's length (slack enough for a loose cable, :meth:`drones`); a loose one
+        stays. ``previous`` itself where there is no edge (the root, or no modes)."""
+        if previous is None or previous_pose is None or modes is None:
+            return previous
+        att = state_attachments(state)
+        cables = modes[len(modes) - len(att):]  # the edge's contacts may not be the state's: the cables are
+        q0 = np.asarray(previous_pose, float)
+        hooks0 = q0[:2] + att @ rotation(q0[2]).T
+        hooks1 = state.q[:2] + att @ rotation(state.q[2]).T
+        out = np.array(previous, float)
+        for j in range(len(att)):
+            if cables[j] != "strained":
+                continue
+            r = out[j] - hooks0[j]
+            norm = math.hypot(r[0], r[1])
+            scale = min(1.0, (self._cable_lengths[j] - 1e-6) / norm) if norm > 0.0 else 1.0
+            out[j] = hooks1[j] + r * scale
+        return out
+
     def static_hold(self, state: PoseState, previous: Optional[np.ndarray] = None, max_jump: float = math.inf,
-                    previous_pose=None):
+                    previous_pose=None, keep: Optional[np.ndarray] = None):
         """A motionless equilibrium at the state within the drone limits: (modes, lambda, DroneState) or None.
 
         Modes tried: every environment contact fixed and every cable strained
@@ -592,6 +628,7 @@ class Mechanics:
         HOLD_EXHAUSTIVE of them; beyond, the relaxed problem's choice, :meth:`relaxed_modes`).
         With previous drone positions, the flight from them must be valid (:meth:`flight_ok`; with
         ``previous_pose``, the object's pose where the drones were there, clear of the object too).
+        A loose cable's drone stays at ``keep`` (default ``previous``) where it can.
         """
         first = self.static_modes(state)
         n_env, n_att = len(state.env), len(state.att)
@@ -601,8 +638,9 @@ class Mechanics:
             relaxed = self.relaxed_modes(state)
             others = [] if relaxed is None else [relaxed[:n_env] + att for att in
                                                  self.attachment_candidates(state, relaxed[:n_env], relaxed[n_env:])]
+        keep = previous if keep is None else keep
         for modes in [first] + others:
-            held = self.hold_forces(state, modes, previous)
+            held = self.hold_forces(state, modes, keep)
             if held is None:
                 continue
             lam, ds = held

@@ -96,7 +96,7 @@ class PathImprovement:
                         self._taut_moves_ok(node.modes, after.modes, ds.positions, after.drones.positions,
                                             node.drones.positions, after.drones.positions)):
                     continue
-            elif self.mech.static_hold(self.mech.state(node.pose), ds.positions, jump, before.pose) is None:
+            elif self.mech.end_hold(self.mech.state(node.pose), node.modes, ds.positions, before.pose, jump) is None:
                 continue
             node.forces, node.drones = lam, ds
 
@@ -151,8 +151,9 @@ class PathImprovement:
                 if deadline():
                     break
                 if se2.distance(self.nodes[k].pose, self.goal, self.opt.w_r) < _GOAL_LANDING_TOL:
-                    landed = self.mech.static_hold(self.mech.state(self.goal), self.nodes[k].drones.positions,
-                                                   self.opt.max_drone_jump, self.edge_pose(self.nodes[k])) is not None
+                    landed = self.mech.end_hold(self.mech.state(self.goal), self.nodes[k].modes,
+                                                self.nodes[k].drones.positions, self.edge_pose(self.nodes[k]),
+                                                self.opt.max_drone_jump) is not None
                     second = [] if landed else None
                 else:
                     second = self.connect(k, self.goal, None)
@@ -290,9 +291,9 @@ class PathImprovement:
                 row.append(min(((best[k - 1][p][0] + step_cost(a, b, k) + own, p)
                                 for p, a in enumerate(options[k - 1])), default=(math.inf, None)))
             best.append(row)
-        for c, (_, _, ds) in enumerate(options[-1]):
-            if self.mech.static_hold(hold_at_goal, ds.positions, self.opt.max_drone_jump,
-                                     self.nodes[path[-2]].pose) is None:
+        for c, (modes, _, ds) in enumerate(options[-1]):
+            if self.mech.end_hold(hold_at_goal, modes, ds.positions, self.nodes[path[-2]].pose,
+                                  self.opt.max_drone_jump) is None:
                 best[-1][c] = (math.inf, None)
         c = min(range(len(options[-1])), key=lambda i: best[-1][i][0])
         if best[-1][c][0] == math.inf:
@@ -424,8 +425,8 @@ class PathImprovement:
                     ok = self.mech.flight_ok(landing, self.nodes[after].drones.positions, self.opt.max_drone_jump,
                                              landing_pose, end.pose)
                 else:  # the goal: its static hold must follow from the new drones
-                    ok = self.mech.static_hold(self.mech.state(target), landing, self.opt.max_drone_jump,
-                                               landing_pose) is not None
+                    ok = self.mech.end_hold(self.mech.state(target), end.modes, landing, landing_pose,
+                                            self.opt.max_drone_jump) is not None
             if ok:
                 return added
             self._truncate(size)

@@ -63,15 +63,15 @@ def build_waypoints(mech: Mechanics, result: TreeResult) -> List[Dict[str, Any]]
     """The plan's waypoints along result.path (empty for a failed run)."""
     nodes, path = result.nodes, result.path
     out = []
-    previous = previous_pose = None
+    previous = previous_pose = previous_modes = None
     for k, idx in enumerate(path):
         st = mech.state(nodes[idx].pose)
         if k + 1 < len(path):
             child = nodes[path[k + 1]]
             out.append(waypoint_dict(mech, st, child.modes, child.forces, child.drones, child.motion))
-            previous, previous_pose = child.drones.positions, st.q
+            previous, previous_pose, previous_modes = child.drones.positions, st.q, child.modes
             continue
-        hold = mech.static_hold(st, previous, result.max_drone_jump, previous_pose)
+        hold = mech.end_hold(st, previous_modes, previous, previous_pose, result.max_drone_jump)
         if hold is None:
             raise RuntimeError(f"goal node {nodes[idx].pose.tolist()} has no static equilibrium within the limits")
         out.append(waypoint_dict(mech, st, *hold))

@@ -373,8 +373,8 @@ class RRT:
         """A goal node must be a valid last waypoint: held motionless within the drone limits."""
         node = self.nodes[idx]
         previous = node.drones.positions if node.drones is not None else None
-        return self.mech.static_hold(self.mech.state(node.pose), previous, self.opt.max_drone_jump,
-                                     self.edge_pose(node)) is not None
+        return self.mech.end_hold(self.mech.state(node.pose), node.modes, previous, self.edge_pose(node),
+                                  self.opt.max_drone_jump) is not None
 
     def edge_pose(self, node: Node) -> Optional[np.ndarray]:
         """The object's pose where the drones of the edge into node hold it: its parent's (None at

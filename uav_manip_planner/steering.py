@@ -464,8 +464,8 @@ class Steering:
         if not _contacts_follow(st, node.modes, q, self.sc.max_penetration):
             return []  # a contact the motion keeps has left its surface on the way (slid off its end)
         landed = self.check_validity(q)
-        if landed is None or self._meets_on_corners(st, landed) or self.mech.static_hold(landed, node.drones.positions, self.opt.max_drone_jump,
-                                                   parent.pose) is None:
+        if landed is None or self._meets_on_corners(st, landed) or self.mech.end_hold(landed, node.modes, node.drones.positions,
+                                                parent.pose, self.opt.max_drone_jump) is None:
             return []
         length = self.twist_norm(v) * dt
         idx = self.add_node(Node(q, node.parent, node.modes, node.drones, node.forces,
