@@ -81,6 +81,34 @@ def test_the_checker_finds_a_contact_beside_a_shape_not_on_it():
                "[0.0, 1.0] (a shape is within 0.01 m of it, not under it)" in e for e in errs), errs
 
 
+def _ground_with_gap(doc, x0, x1):
+    """The plan's one ground cut into two shapes with a gap from x0 to x1."""
+    cut = json.loads(json.dumps(doc))
+    ground = cut["environment"][0]
+    left = [[-1.5, -1.0], [x0, -1.0], [x0, 0.0], [-1.5, 0.0]]
+    right = [[x1, -1.0], [8.0, -1.0], [8.0, 0.0], [x1, 0.0]]
+    cut["environment"] = [dict(ground, name="left", vertices=left), dict(ground, name="right", vertices=right)]
+    return cut
+
+
+def test_the_checker_finds_a_slide_that_loses_its_support_between_waypoints():
+    """square_on_surface 1 slides its corners 0.3 m an edge. A 0.1 m gap in the ground inside one edge of
+    the left corner (2.1 to 2.4 m; both waypoints' contacts on the ground): the corner crosses nothing,
+    and its force comes from nothing there. The right corner's ground point stays under the sliding
+    face (the face rests on it) and is no loss; nor is a 6 mm joint the corner slides over."""
+    doc = planned("square_on_surface", "1", "default", 0).document
+    assert check_plan(doc) == []
+    xs = [[c["point"][0] for c in w["contacts"] if c["type"] == "environment"] for w in doc["waypoints"]]
+    k = next(i for i, x in enumerate(xs) if abs(min(x) - 2.1) < 1e-6)
+    assert abs(min(xs[k + 1]) - 2.4) < 1e-6  # the edge k -> k + 1 slides the left corner over 2.1 to 2.4
+    errs = check_plan(_ground_with_gap(doc, 2.2, 2.3))
+    assert [e for e in errs if "loses its support" in e] == [
+        f"waypoint {k}: right-slide contact at [2.1, 0.0] loses its support 3/8 of the way to the next waypoint "
+        "(nothing within 0.01 m of it)"], errs
+    assert not any("is on no environment shape" in e for e in errs)  # every waypoint's own contacts are on one
+    assert not [e for e in check_plan(_ground_with_gap(doc, 2.247, 2.253)) if "loses its support" in e]
+
+
 def test_the_checker_says_a_failed_plan_with_waypoints_has_them(tmp_path):
     """A plan marked failed that has waypoints is said to have them (they are checked), not to have none."""
     doc = planned("square_on_surface", "1", "default", 0).document

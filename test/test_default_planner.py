@@ -355,6 +355,16 @@ def test_the_last_hold_keeps_a_pulling_drone_where_its_motion_left_it():
     assert report.success, report.reason
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_slide_ends_where_its_support_ends(seed):
+    """slot_lowering lower-in: the box is slid along the left block towards the slot and lowered in. Its
+    slide ends where its last corner leaves the block (a contact event inside a step): no edge drags a
+    corner on past the block's end, which the checker refuses (check._check_support); a step that ran
+    on over the gap had the box's contact forces come from nothing and, flown, the box dropped there."""
+    r = api.plan("slot_lowering", "lower-in", planner="default", seed=seed)
+    assert r.success and check_plan(r.document) == []
+
+
 def test_carried_drones_follow_their_hooks_on_taut_cables_only():
     """Mechanics.carried: a strained cable's drone moves with its hook (turned and moved), its cable's
     direction kept and 1 um inside its length; a loose one stays; no edge, no change."""

@@ -113,7 +113,9 @@ def test_30_simultaneous_valid_requests_all_answered(ros_env, client, tmp_path):
         elapsed = time.monotonic() - t0
         planned = [len(f.result().plan.poses) > 0 for f in futures]
         texts = [common.clip(cv.describe_request(r), 600) for r in reqs]
-        client.spin_until(lambda: all(st.about(t) for t in texts), 5.0)
+        def final(ok, text):  # a request's last status: "queued" may come first, and alone for a while
+            return ("done" if ok else "refused") in {_status_values(s).get("state") for s in st.about(text)}
+        client.spin_until(lambda: all(final(ok, t) for ok, t in zip(planned, texts)), 10.0)
         refused = 0
         for ok, text in zip(planned, texts):
             states = {_status_values(s).get("state") for s in st.about(text)}

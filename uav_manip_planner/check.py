@@ -288,6 +288,34 @@ def _check_contacts_on_shapes(tag: str, w: dict, env: List[_Convex], boxes: _Box
     return errs
 
 
+def _check_support(tag: str, w: dict, q: np.ndarray, q1: np.ndarray, obj_polys: list, env: List[_Convex],
+                   boxes: _Boxes) -> List[str]:
+    """Every environment contact of the waypoint that does not separate is still there inside the edge to
+    the next waypoint (at its SUBSTEPS - 1 inner poses): the object's point of it is on an environment
+    shape (a corner sliding on a table), or its point in the world is on the object's outline (a
+    block's corner under the object's face), within CONTACT_GAP. A slide that runs off the end of
+    its surface carries its force from nothing over the rest of the edge: flown, the load drops there."""
+    errs = []
+    held = [c for c in w["contacts"] if c["type"] == "environment" and c["mode"] != "separate"]
+    if not held:
+        return errs
+    R = _rot(q[2])
+    for c in held:
+        p = np.asarray(c["point"], float)
+        body = R.T @ (p - q[:2])
+        for i in range(1, SUBSTEPS):
+            qi = _interp(q, q1, i / SUBSTEPS)
+            pw = qi[:2] + _rot(qi[2]) @ body
+            if any(abs(_disc_distance(pw, env[e])) <= CONTACT_GAP for e in boxes.near(pw[None], CONTACT_GAP)):
+                continue
+            if any(abs(_disc_distance(p, _Convex(_poly_world(poly, qi)))) <= CONTACT_GAP for poly in obj_polys):
+                continue
+            errs.append(f"{tag}: {c['mode']} contact at {np.round(p, 6).tolist()} loses its support "
+                        f"{i}/{SUBSTEPS} of the way to the next waypoint (nothing within {CONTACT_GAP} m of it)")
+            break
+    return errs
+
+
 def _gap_words(gap: float) -> str:
     """A drone centre's least distance to a shape on its way, in words (negative: inside it)."""
     return f"its centre {-gap:.3f} m inside it" if gap < 0 else f"its centre {gap:.3f} m from it"
@@ -616,6 +644,7 @@ def check_plan(doc: dict) -> List[str]:
                         errs.append(f"{tag}: {mode} contact moves {d.round(6).tolist()}, not along its slide")
                 if mode == "separate" and d @ n < -max_pen:
                     errs.append(f"{tag}: separating contact moves into the surface")
+            errs += _check_support(tag, w, q, q1, obj["polygons"], convex_env, boxes)
             for i in range(1, SUBSTEPS):
                 qi = _interp(q, q1, i / SUBSTEPS)
                 for poly in obj["polygons"]:

@@ -8,7 +8,7 @@ Mixed into manifold_planner.ManifoldRRT: the methods use its tree (``nodes``, ``
   re-aiming at the sample after every step, until the velocity problem gives
   v_o = 0 (the projection of the sample onto the mode's manifold is reached),
   the contact set changes (a contact appears, or a non-separating one is
-  lost), a limit is hit (forces, drones, overlap, drone jump), the sample is
+  lost: also inside a step, where a slide runs off the end of its surface), a limit is hit (forces, drones, overlap, drone jump), the sample is
   reached, or ``max_extension`` (towards the goal: ``goal_extension``) has
   been travelled. Every step adds a node
   (waypoints ``step`` apart in the metric (3.9), ``translation_step`` apart
@@ -326,7 +326,7 @@ class Steering:
                 dt = self.opt.vb_time / max(1, math.ceil(self.opt.vb_time / self._step_time(v_o) - 1e-9))
             else:
                 dt = min(self.opt.vb_time if motion is None else motion[1], self._step_time(v_o))
-            event, clear = self._scan(st, v_o, dt)
+            event, clear = self._scan(st, v_o, dt, env_modes)
             if not clear:
                 break
             if event is not None:
@@ -404,15 +404,22 @@ class Steering:
             return (modes, sol[1], ds, False), (sol[0], h)
         return None, None
 
-    def _scan(self, st: PoseState, v, dt_max: float) -> Tuple[Optional[float], bool]:
+    def _scan(self, st: PoseState, v, dt_max: float,
+              env_modes: Optional[Sequence[str]] = None) -> Tuple[Optional[float], bool]:
         """Walk the motion st.q exp(t v), 0 < t <= dt_max, every ``collision_substep``: returns
-        (the earliest time a new environment contact touches, by bisection, or None; whether the
-        motion up to then stays within max_penetration, at the probes and at the poses the checker
-        tests of the edge that ends there: SWEEP_STEPS equal parts of it, check.SUBSTEPS)."""
+        (the earliest time the contact set changes, by bisection, or None; whether the motion up
+        to then stays within max_penetration, at the probes and at the poses the checker tests of
+        the edge that ends there: SWEEP_STEPS equal parts of it, check.SUBSTEPS). The contact set
+        changes where a new environment contact touches, or where one of st's contacts that
+        ``env_modes`` keep (not separate) loses its support (:meth:`_supported`): a box dragged
+        over a block's edge loses it there, not at the step's end."""
+        keep = [] if env_modes is None else [c for c, m in zip(st.env, env_modes) if m != "separate"]
+
         def probe(t: float):
             q = se2.integrate(st.q, v, t)
             cs = self.mech.detector.detect(q)
-            return _touches_new(st, q, cs), cs.max_depth
+            changed = _touches_new(st, q, cs) or any(not self._supported(c, st.q, q) for c in keep)
+            return changed, cs.max_depth
 
         def swept(end: float) -> bool:  # the checker's poses of the edge from st.q to the pose at end
             depth = self.mech.detector.depth
@@ -432,6 +439,21 @@ class Steering:
                 return None, False
             lo = hi
         return None, swept(dt_max)
+
+    def _supported(self, c, q0, q) -> bool:
+        """Whether contact c of the pose q0 is still there at pose q: its point of the object is on an
+        environment shape (a corner sliding on a table), or its point in the world at q0 is on the
+        object (a block's corner under the object's face), within the detector's margin: the
+        checker's test of an edge's inner poses (check._check_support), within half its gap."""
+        tol = self.mech.detector.margin
+        bodies = self.mech.bodies
+        px, py = float(c.point[0]), float(c.point[1])
+        cs, sn = math.cos(q[2]), math.sin(q[2])
+        if bodies.env.contains(q[0] + cs * px - sn * py, q[1] + sn * px + cs * py, tol):
+            return True
+        c0, s0 = math.cos(q0[2]), math.sin(q0[2])
+        dx, dy = q0[0] + c0 * px - s0 * py - q[0], q0[1] + s0 * px + c0 * py - q[1]
+        return bodies.obj.contains(cs * dx + sn * dy, -sn * dx + cs * dy, tol)
 
     def _meets_on_corners(self, old: PoseState, new: PoseState) -> bool:
         """Whether a contact the new state has and the old one does not puts a corner of the object
@@ -457,7 +479,7 @@ class Steering:
         self._fails[i_node] = max(self._fails[i_node], self.opt.dead_after or 1)
         st = self.mech.state(parent.pose)
         dt_max = self.opt.land_reach * self.opt.step / self.twist_norm(v)
-        dt, clear = self._scan(st, v, dt_max)
+        dt, clear = self._scan(st, v, dt_max, node.modes[:len(st.env)])
         if dt is None or not clear:
             return []
         q = se2.integrate(st.q, v, dt)
