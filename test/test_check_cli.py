@@ -4,6 +4,8 @@ import json
 import subprocess
 import sys
 
+import numpy as np
+
 from uav_manip_planner.check import check_plan
 
 from conftest import planned
@@ -107,6 +109,52 @@ def test_the_checker_finds_a_slide_that_loses_its_support_between_waypoints():
         "(nothing within 0.01 m of it)"], errs
     assert not any("is on no environment shape" in e for e in errs)  # every waypoint's own contacts are on one
     assert not [e for e in check_plan(_ground_with_gap(doc, 2.247, 2.253)) if "loses its support" in e]
+
+
+def test_the_checker_finds_the_object_cutting_into_a_shape_it_has_no_contact_on():
+    """A spike put where the square, carried sideways and up in the air, has its leading lower corner half
+    way between two waypoints: the corner cuts a few millimetres into it there (within max_penetration,
+    1 cm) and is clear of it at both waypoints. No waypoint has a contact on it, so the overlap is a
+    collision, not a contact's tolerance. A spike reaching 0.3 mm in (below GRAZE_TOL) is let pass."""
+    from uav_manip_planner.check import GRAZE_TOL, _interp, _poly_world, penetration
+    doc = planned("square_with_single_drone", "4", "default", 0).document
+    assert check_plan(doc) == []
+    wps = doc["waypoints"]
+    k = 5  # a carry, 0.3 m right and 0.037 m up, level
+    q0, q1 = np.asarray(wps[k]["object_pose"]), np.asarray(wps[k + 1]["object_pose"])
+    assert not any(c["type"] == "environment" for w in wps[k:k + 2] for c in w["contacts"])
+    assert q1[0] - q0[0] > 0.2 and 0.0 < q1[1] - q0[1] < 0.1 and q0[2] == q1[2] == 0.0
+    mid = _poly_world(doc["object"]["polygons"][0], _interp(q0, q1, 0.5))
+    corner = max(mid.tolist(), key=lambda v: v[0] - v[1])  # the leading lower corner
+
+    def with_spike(reach):
+        d = json.loads(json.dumps(doc))
+        tip = [corner[0] - reach, corner[1] + reach]  # inside the square by reach at the middle of the edge
+        spike = [tip, [tip[0] + 0.06, tip[1] - 0.06], [tip[0] + 0.06, tip[1]]]
+        d["environment"].append({"name": "spike", "friction": 0.5, "vertices": spike})
+        return check_plan(d), penetration(mid, np.asarray(spike))
+    errs, depth = with_spike(0.004)
+    assert GRAZE_TOL < depth < doc["max_penetration"]
+    assert errs == [f"waypoint {k}->{k + 1}: object cuts into spike ({depth:.4f} m, 4/8 of the way), which "
+                    "neither waypoint has a contact on"], errs
+    errs, depth = with_spike(0.0003)
+    assert depth < GRAZE_TOL and errs == []
+
+
+def test_the_checker_piped_into_a_reader_that_stops_ends_quietly(tmp_path):
+    """``check ... | head -1``: the reader goes after one line while the checker still writes (300 plans):
+    no traceback, exit 0 (command_line.run)."""
+    text = json.dumps(planned("square_with_single_drone", "4", "default", 0).document)
+    paths = []
+    for k in range(300):
+        paths.append(tmp_path / f"plan_{k:03d}.json")
+        paths[-1].write_text(text)
+    p = subprocess.Popen([sys.executable, "-m", "uav_manip_planner.check", *map(str, paths)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().endswith(": valid\n")
+    p.stdout.close()
+    err = p.stderr.read()
+    assert p.wait(timeout=120) == 0 and "Traceback" not in err and "Error" not in err, err
 
 
 def test_the_checker_says_a_failed_plan_with_waypoints_has_them(tmp_path):

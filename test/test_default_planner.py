@@ -293,17 +293,21 @@ def test_a_motion_is_tested_at_the_poses_the_checker_tests():
     rrt, st, env, v_o = _slide_from_the_start()
     dt = rrt.opt.step / rrt.twist_norm(v_o)  # one step: 0.15 along x, probed every 0.05
     det = rrt.mech.detector
-    real, real_depth = det.detect, det.depth
+    real, real_depths = det.detect, det.shape_depths
     cut = lambda q: 0.61 < q[0] < 0.615  # noqa: E731
 
     def detect(q):
         cs = real(q)
         return ContactSet(cs.contacts, 0.02) if cut(q) else cs
+
+    def shape_depths(q):
+        return {**real_depths(q), 0: 0.02} if cut(q) else real_depths(q)
     assert rrt._scan(st, v_o, dt) == (None, True)
-    det.detect, det.depth = detect, lambda q: 0.02 if cut(q) else real_depth(q)
+    det.detect, det.shape_depths = detect, shape_depths
     assert rrt._scan(st, v_o, dt) == (None, False)
-    det.detect, det.depth = real, real_depth
-    assert all(det.depth(q) == real(q).max_depth for q in ([0.5, 0.5, 0.0], [0.6, 0.49, 0.1], [0.6, 0.2, 0.0]))
+    det.detect, det.shape_depths = real, real_depths
+    for q in ([0.5, 0.5, 0.0], [0.6, 0.49, 0.1], [0.6, 0.2, 0.0]):
+        assert max([0.0] + list(det.shape_depths(q).values())) == det.depth(q) == real(q).max_depth
 
 
 def test_extension_stops_before_its_cost_bound():
@@ -363,6 +367,24 @@ def test_a_slide_ends_where_its_support_ends(seed):
     on over the gap had the box's contact forces come from nothing and, flown, the box dropped there."""
     r = api.plan("slot_lowering", "lower-in", planner="default", seed=seed)
     assert r.success and check_plan(r.document) == []
+
+
+def test_no_step_grazes_a_shape_it_has_no_contact_on():
+    """A cap put over a post (test/data/cap_onto_post.yaml): a step between two of the planner's probes
+    let a leg cut 6.7 mm into the post's corner, within max_penetration (the tolerance of a planned
+    contact, not a clearance), with no contact there; flown, the cap caught on the post. Now no edge
+    overlaps a shape neither of its waypoints touches by more than the checker's GRAZE_TOL (which
+    check_plan tests), and the flight ends at the goal."""
+    from uav_manip_planner import flight
+    from uav_manip_planner.steering import _GRAZE
+    from uav_manip_planner.check import GRAZE_TOL
+    assert _GRAZE < GRAZE_TOL
+    world = str(Path(__file__).parent / "data" / "cap_onto_post.yaml")
+    for seed in (0, 1):
+        r = api.plan(world, "put-on", planner="default", seed=seed)
+        assert r.success and check_plan(r.document) == [], seed
+    report = flight.fly(r.document)
+    assert report.goal_reached, report.reason
 
 
 def test_carried_drones_follow_their_hooks_on_taut_cables_only():
@@ -510,7 +532,7 @@ def test_a_node_near_a_cheaper_one_is_not_added():
     assert add([0, 2.0 * radius, 0], 0.01) == size + 3  # farther than the radius
 
 
-@pytest.mark.parametrize("seed", [0, 3, 6])
+@pytest.mark.parametrize("seed", [1, 2, 13])
 def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
     """square_over_bump 1: without merge_radius these seeds' paths pivot the square up and back
     down on the bump's edge (a pose visited twice, 1e-3 apart); no waypoint now comes back within
@@ -529,7 +551,7 @@ def test_the_bump_is_crossed_without_pivoting_back_and_forth(seed):
                for j in range(i + 2, len(poses0)))
 
 
-@pytest.mark.parametrize("seed", [20, 25, 38])
+@pytest.mark.parametrize("seed", [6, 19, 30])
 def test_goal_tries_from_contact_events_make_the_bump_plan_cheaper(seed):
     """square_over_bump 1: on these seeds the search's first way to the goal is a dear one (turning
     the square past the quarter turn and back, or tipping it the other way first); goal

@@ -124,7 +124,8 @@ def test_bad_planner_options_are_refused_with_the_reason(option, value, why):
     ("goal", (True, 0.5, 0.0), "must be three numbers"), ("goal", [[4.5, 0.5, 0.0]], "must be three numbers"),
     ("goal", ("4.5", "0.5", "0"), "must be three numbers"), ("goal_radius", "0.2", r"must be a number in \(0, 1000\]"),
     ("goal_radius", 1e300, "must be a number in"), ("options", {"step": 0.1}, "must be planner options"),
-    ("options", "default", "must be planner options")])
+    ("options", "default", "must be planner options"),
+    ("start", [0.5, 0.5, -180.0], r"theta -180 is more than a full turn .* \(-180 degrees would be -3.1416\)")])
 def test_api_arguments_of_the_wrong_kind_are_refused_not_coerced(argument, value, why):
     """A boolean, a string or a nested list is not a pose, nor a string a goal radius, nor a dict
     the planner options: refused naming the argument, not coerced (True planned as x = 1)."""

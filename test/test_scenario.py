@@ -100,6 +100,9 @@ BAD = [
      "object.polygons[1]", "touches none of polygons[0]"),
     ("goal out of bounds", "goal: [2.0, 0.5, 0.0]", "goal: [9.0, 0.5, 0.0]", "variants.1.goal",
      "outside the bounds (x in [-1.0, 5.0], y in [0.0, 3.0])"),
+    ("goal turn in degrees", "goal: [2.0, 0.5, 0.0]", "goal: [2.0, 0.5, 90]", "variants.1.goal",
+     "theta 90 is more than a full turn (2 pi = 6.2832 rad) either way: angles are in radians "
+     "(90 degrees would be 1.5708)"),
     # beyond the values a world may have (scenario.MAX_LENGTH and the others): refused, not planned with overflows
     ("cable of 1e300 m", "cable_length: 1.0", "cable_length: 1e300", "drones[0].cable_length",
      "1e+300: must be at most 10000"),

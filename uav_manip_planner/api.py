@@ -14,7 +14,7 @@ from . import drone_paths, feasibility, plan_io, se2
 from .errors import InputError
 from .mechanics import Mechanics, total_thrust
 from .planner import PLANNERS, PlannerOptions, ProgressFn, TreeResult, make_planner, mechanics_for
-from .scenario import MAX_GOAL_RADIUS, Scenario, ScenarioError, list_variants, load_scenario
+from .scenario import MAX_GOAL_RADIUS, Scenario, ScenarioError, angle_problem, list_variants, load_scenario
 
 SMOOTH_BUDGET = 0.4
 """Share of the time limit that must be left after the search for the drone smoothing and its re-check."""
@@ -86,6 +86,8 @@ def _pose(value, field: str) -> np.ndarray:
     q = np.array(items, dtype=float)
     if not np.all(np.isfinite(q)):
         raise InputError(f"{field}: {q.tolist()!r}: must be finite")
+    if angle_problem(q[2]):
+        raise InputError(f"{field}: {q.tolist()!r}: {angle_problem(q[2])}")
     q[2] = (q[2] + math.pi) % (2 * math.pi) - math.pi
     return q
 

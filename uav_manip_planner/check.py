@@ -33,6 +33,9 @@ SUBSTEPS = 8
 CABLE_SWEEP_STEP = 0.01  # m: the cables' sweep between waypoints is sampled so finely
 DEFAULT_RADIUS = 0.1  # a drone without a radius in the document (plans written before drone bodies)
 CONTACT_GAP = 0.01  # m: a contact point this far off a shape may still touch it (the planner's margin is 5 mm)
+GRAZE_TOL = 1e-3
+"""m: how deep the object may overlap, between two waypoints, a shape neither of them has a contact on
+(max_penetration is the tolerance of a planned contact, not a clearance; the planner keeps 0.2 mm)."""
 
 
 def _following(a: np.ndarray) -> np.ndarray:
@@ -314,6 +317,18 @@ def _check_support(tag: str, w: dict, q: np.ndarray, q1: np.ndarray, obj_polys: 
                         f"{i}/{SUBSTEPS} of the way to the next waypoint (nothing within {CONTACT_GAP} m of it)")
             break
     return errs
+
+
+def _touched(a: dict, b: dict, env: List[_Convex], boxes: _Boxes) -> set:
+    """The environment shapes within CONTACT_GAP of an environment contact of waypoint a or b: those the
+    object may overlap by max_penetration between them."""
+    out = set()
+    for w in (a, b):
+        for c in w["contacts"]:
+            if c["type"] == "environment":
+                p = np.asarray(c["point"], float)
+                out.update(i for i in boxes.near(p[None], CONTACT_GAP) if abs(_disc_distance(p, env[i])) <= CONTACT_GAP)
+    return out
 
 
 def _gap_words(gap: float) -> str:
@@ -645,6 +660,7 @@ def check_plan(doc: dict) -> List[str]:
                 if mode == "separate" and d @ n < -max_pen:
                     errs.append(f"{tag}: separating contact moves into the surface")
             errs += _check_support(tag, w, q, q1, obj["polygons"], convex_env, boxes)
+            touched = _touched(w, wps[k + 1], convex_env, boxes)
             for i in range(1, SUBSTEPS):
                 qi = _interp(q, q1, i / SUBSTEPS)
                 for poly in obj["polygons"]:
@@ -654,6 +670,9 @@ def check_plan(doc: dict) -> List[str]:
                         if d > max_pen + 1e-9:
                             errs.append(f"{tag}->{k + 1}: object passes through {env_names[e_i]} "
                                         f"({d:.4f} m)")
+                        elif d > GRAZE_TOL and e_i not in touched:
+                            errs.append(f"{tag}->{k + 1}: object cuts into {env_names[e_i]} ({d:.4f} m, "
+                                        f"{i}/{SUBSTEPS} of the way), which neither waypoint has a contact on")
     errs += check_timing(doc)
     return errs
 
@@ -665,7 +684,13 @@ def main(argv=None) -> int:
     check asks too) gets one line on stderr, the file, the field, the value and why. Exit 0 when every
     plan is valid; 1 when one has violations (whatever the other files); else 3 when the checker failed
     on one (an internal error, one line; ``UAV_MANIP_TRACEBACK=1`` raises it); else 2 when a file could
-    not be checked as a plan."""
+    not be checked as a plan. Output piped to a reader that stops (``| head``) ends it quietly
+    (command_line.run)."""
+    from .command_line import run
+    return run("python -m uav_manip_planner.check", _main, argv)
+
+
+def _main(argv=None) -> int:
     import argparse
     import os
     from .command_line import internal_error

@@ -196,6 +196,22 @@ class ContactDetector:
         return max([0.0] + [d for k in range(len(self.shapes)) for idx, cps in self._collisions(k)
                             for d, _ in self._depths(k, idx, cps, x, y, th)])
 
+    def shape_depths(self, q) -> dict:
+        """The deepest overlap at pose q with each environment shape within the contact margin of the
+        object, by shape index (negative: apart by that much less the margin): what :meth:`depth`
+        takes the largest of, shape by shape (steering.Steering._scan: a shape the motion does
+        not start on may not be overlapped between its probes)."""
+        x, y, th = float(q[0]), float(q[1]), float(q[2])
+        _cp.cpBodySetPosition(self._body_c, (x, y))
+        _cp.cpBodySetAngle(self._body_c, th)
+        out: dict = {}
+        for k in range(len(self.shapes)):
+            for idx, cps in self._collisions(k):
+                for d, _ in self._depths(k, idx, cps, x, y, th):
+                    if d > out.get(idx, -math.inf):
+                        out[idx] = d
+        return out
+
     def _depths(self, k: int, idx: int, cps, x: float, y: float, th: float) -> list:
         """(overlap depth, chipmunk's point) of each contact point of object polygon k and environment
         shape idx at the body's pose (x, y, th): -(distance + margin), never more than the

@@ -495,6 +495,16 @@ MAX_GRAVITY = 100.0  # m/s^2: about ten times the Earth's
 MAX_FORCE = 1e7  # N: a drone's thrust
 MAX_RATE = 1e3  # m/s, m/s^2: a drone's speed and acceleration
 MAX_GOAL_RADIUS = 1000.0  # m: also a request's (the command line's --goal-radius, the planner node's)
+MAX_ANGLE = 2.0 * math.pi  # rad: a pose's theta, either way (a larger one is degrees written as radians)
+
+
+def angle_problem(theta: float) -> Optional[str]:
+    """Why a pose's theta cannot be meant as written, or None: more than a full turn either way is an
+    angle in degrees (90 for a quarter turn, which is 1.5708 rad), not a turn the planner should wrap."""
+    if abs(theta) > MAX_ANGLE + 1e-9:
+        return (f"theta {theta:g} is more than a full turn (2 pi = 6.2832 rad) either way: angles are in "
+                f"radians ({theta:g} degrees would be {math.radians(theta):.4f})")
+    return None
 
 
 def _number(d, key, path, where, lo=None, lo_open=False, default: Any = ..., hi=None) -> float:
@@ -909,6 +919,8 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     start = _vector(_get(v, "start", list, path, w), 3, path, w + "start")
     goal = _vector(_get(v, "goal", list, path, w), 3, path, w + "goal")
     for label, q in (("start", start), ("goal", goal)):
+        if angle_problem(q[2]):
+            raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: {angle_problem(q[2])}")
         if not (bounds["x"][0] <= q[0] <= bounds["x"][1] and bounds["y"][0] <= q[1] <= bounds["y"][1]):
             raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: outside the bounds "
                                   f"(x in {list(bounds['x'])}, y in {list(bounds['y'])})")

@@ -59,6 +59,9 @@ from .planner import Node
 _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
 _TOUCH = 1e-5
+_GRAZE = 2e-4
+"""m: how deep a step may overlap, between its probes, a shape it does not start on (its contact tolerance,
+max_penetration, is for the shapes it touches): a graze the probes missed is no contact of the plan."""
 _EVENT_BISECTIONS = 12  # halvings of a probe interval that finds a contact event
 #: m: a motion stops before a pose where a new contact puts a corner of the object this close to a corner
 #: of the environment (Steering._meets_on_corners): knife edge on knife edge, which way it goes on is a
@@ -409,7 +412,9 @@ class Steering:
         """Walk the motion st.q exp(t v), 0 < t <= dt_max, every ``collision_substep``: returns
         (the earliest time the contact set changes, by bisection, or None; whether the motion up
         to then stays within max_penetration, at the probes and at the poses the checker tests of
-        the edge that ends there: SWEEP_STEPS equal parts of it, check.SUBSTEPS). The contact set
+        the edge that ends there: SWEEP_STEPS equal parts of it, check.SUBSTEPS; at those poses a
+        shape the motion does not start on within _GRAZE: a corner grazed between two probes is a
+        contact no waypoint has, and flown, the object catches on it). The contact set
         changes where a new environment contact touches, or where one of st's contacts that
         ``env_modes`` keep (not separate) loses its support (:meth:`_supported`): a box dragged
         over a block's edge loses it there, not at the step's end."""
@@ -421,10 +426,19 @@ class Steering:
             changed = _touches_new(st, q, cs) or any(not self._supported(c, st.q, q) for c in keep)
             return changed, cs.max_depth
 
+        touched = None  # the shapes within the contact margin at st
+
         def swept(end: float) -> bool:  # the checker's poses of the edge from st.q to the pose at end
-            depth = self.mech.detector.depth
-            return all(depth(se2.integrate(st.q, v, end * i / SWEEP_STEPS)) <= self.sc.max_penetration
-                       for i in range(1, SWEEP_STEPS))
+            nonlocal touched
+            depths = self.mech.detector.shape_depths
+            if touched is None:
+                touched = set(depths(st.q))
+            pen = self.sc.max_penetration
+            for i in range(1, SWEEP_STEPS):
+                for idx, d in depths(se2.integrate(st.q, v, end * i / SWEEP_STEPS)).items():
+                    if d > (pen if idx in touched else _GRAZE):
+                        return False
+            return True
         k = max(1, int(math.ceil(self.twist_norm(v) * dt_max / self.opt.collision_substep)))
         lo = 0.0
         for i in range(1, k + 1):
