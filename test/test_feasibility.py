@@ -1,6 +1,7 @@
 """Requests no plan can meet are refused before any search, at once, with a reason that says what to
 change (feasibility.py); every feasible variant passes the same checks."""
 import copy
+import math
 import time
 
 import numpy as np
@@ -91,6 +92,43 @@ def test_a_drone_that_cannot_hover_is_named_where_its_thrust_is_written(tmp_path
     with pytest.raises(ValueError, match=rf"^{tmp_path / 'library.yaml'}: drone_models\.weak\.max_thrust: 3 N: "
                                          r"below the own weight of drone 'drone_1'"):
         api.check_request(sc, sc.start, sc.goal, sc.goal_radius)
+
+
+OFF_CENTRE = """
+name: off_centre
+environment: plain_surface
+object:
+  name: box
+  mass: 1.2
+  friction: 1.0
+  polygons:
+    - [[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]]
+drones:
+  - {name: d0, model: standard, attachment: [0.1, 0.2]}
+  - {name: d1, model: standard, attachment: [0.4, 0.2]}
+bounds: {x: [-1.0, 7.0], y: [0.0, 4.0]}
+variants:
+  level:
+    start: [0.5, 0.2, 0.0]
+    goal: [4.0, 2.0, 0.0]
+"""
+
+
+def test_a_pose_in_the_air_the_hooks_cannot_hold_says_the_angles_they_can(tmp_path):
+    """A box whose two hooks are both right of its centre of mass (x = 0.1 and 0.4 on its top, 0.2 above
+    it): in the air two cables hold it only turned so that the centre of mass is between the hooks'
+    verticals, atan(0.1 / 0.2) = 0.4636 to atan(0.4 / 0.2) = 1.1071 rad; a level goal is refused
+    naming that range, not with "no contact mode holds it"."""
+    path = tmp_path / "off_centre.yaml"
+    path.write_text(OFF_CENTRE)
+    sc = api.load_scenario(str(path), "level")
+    held = feasibility.held_angles(Mechanics(sc))
+    assert min(held) == pytest.approx(math.atan(0.5)) and max(held) == pytest.approx(math.atan(2.0))
+    assert all(math.atan(0.5) - 1e-9 <= a <= math.atan(2.0) + 1e-9 for a in held)
+    with pytest.raises(ValueError, match=r"variants.level.goal: \[4.0, 2.0, 0.0\]: not in static equilibrium in "
+                       r"the air: the drones hold the object in the air only turned to 0.46 to 1.11 rad, not "
+                       r"0.0000 rad \(0.46 rad from the nearest\)"):
+        api.plan(str(path), "level", seed=0, time_limit=5.0)
 
 
 def test_a_start_no_motion_leaves():

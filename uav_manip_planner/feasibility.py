@@ -117,9 +117,63 @@ def hold_problem(mech: Mechanics, st) -> str:
             return (f"not in static equilibrium {where}: one cable holds the object in the air only turned to "
                     f"{hang:.7f} rad (its attachment straight above the centre of mass), not {st.q[2]:.7f} rad "
                     f"({off:.2g} rad off)")
+        if len(mech.scenario.drones) > 1:
+            held = held_angles(mech)
+            if not held:
+                return (f"not in static equilibrium {where}: the drones cannot hold the object in the air "
+                        f"at any angle (of {HANG_ANGLES} tried, within their thrust and tilt limits)")
+            off = min(abs(se2.angle_difference(st.q[2], a)) for a in held)
+            if off > math.pi / HANG_ANGLES + 1e-6:
+                return (f"not in static equilibrium {where}: the drones hold the object in the air only "
+                        f"turned to {_angle_ranges(held)}, not {st.q[2]:.4f} rad ({off:.2f} rad from the "
+                        f"nearest)")
     detail = mech.closest_refusal() or "the cables cannot balance the object's weight and moment there"
     return (f"not in static equilibrium {where}: no contact mode holds it within the drone limits with the "
             f"drone placements tried ({detail})")
+
+
+HANG_ANGLES = 36
+"""The angles, 10 degrees apart, at which whether the drones can hold the object in the air is worked out
+(held_angles)."""
+
+
+def held_angles(mech: Mechanics, out_of_time: Optional[Callable[[], bool]] = None) -> List[float]:
+    """The angles, of HANG_ANGLES evenly spaced ones and those at which each hook alone holds the object
+    (its centre of mass straight below, :func:`hang_angle`), at which the cables can hold the object in
+    the air within the drones' thrust and tilt limits: the forces of the relaxed modes
+    (Mechanics.relaxed_modes) within the limits, high above the world; two QPs an angle, where the
+    drones' placement is not tried. Stops early, with the angles found, when ``out_of_time()``."""
+    sc = mech.scenario
+    top = max([float(np.max(s.vertices[:, 1])) for s in sc.environment] + [sc.bounds["y"][1]])
+    high = top + 2.0 * mech.bodies.obj_reach + max(d.cable_length for d in sc.drones) + 1.0
+    x = 0.5 * sum(sc.bounds["x"])
+    angles = [-math.pi + (k + 0.5) * 2.0 * math.pi / HANG_ANGLES for k in range(HANG_ANGLES)] + \
+        [hang_angle(sc, j) for j in range(len(sc.drones))]
+    held = []
+    for a in dict.fromkeys(angles):  # hooks side by side hold it at one angle
+        if out_of_time is not None and out_of_time():  # hundreds of drones: the search ends anyway
+            break
+        st = mech.state([x, high, a])
+        modes = mech.relaxed_modes(st)
+        if modes is not None and mech.solve_forces_within_limits(st, modes) is not None:
+            held.append(a)
+    return held
+
+
+def _angle_ranges(angles: List[float]) -> str:
+    """Held angles as ranges in words: "-0.79 to -0.44 rad" (neighbours 10 degrees apart or closer
+    are one range)."""
+    gap = 2.0 * math.pi / HANG_ANGLES + 1e-6
+    runs: List[List[float]] = []
+    for a in sorted(angles):
+        if runs and a - runs[-1][-1] <= gap:
+            runs[-1].append(a)
+        else:
+            runs.append([a])
+    if len(runs) > 1 and runs[0][0] + 2.0 * math.pi - runs[-1][-1] <= gap:  # across pi
+        runs[0] = runs.pop() + runs[0]
+    words = [f"{r[0]:.2f}" if len(r) == 1 else f"{r[0]:.2f} to {r[-1]:.2f}" for r in runs]
+    return ", ".join(words) + " rad"
 
 
 def hang_angle(scenario: Scenario, j: int) -> float:

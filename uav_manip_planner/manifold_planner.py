@@ -52,15 +52,13 @@ import numpy as np
 from . import se2
 from . import mechanics as mc
 from . import stability
+from .feasibility import HANG_ANGLES, held_angles
 from .mechanics import Modes, PoseState
 from .path_improvement import PathImprovement
 from .planner import RRT, Node
 from .steering import Steering
 
 
-HANG_ANGLES = 36
-"""hang_samples: the angles, 10 degrees apart, at which whether the drones can hold the object in the air
-is worked out."""
 BALANCE_MIN_NODES = 20
 """balance_samples: below this many nodes a tree's share of contact has nothing to say (its first
 slide alone is all of it)."""
@@ -148,27 +146,10 @@ class ManifoldRRT(Steering, PathImprovement, RRT):
         return q
 
     def _held_angles(self) -> List[float]:
-        """The angles, of HANG_ANGLES evenly spaced ones and those at which each hook alone holds the
-        object (its centre of mass straight below), at which the cables can hold the object in the
-        air within the drones' thrust and tilt limits (the forces of the relaxed modes,
-        Mechanics.relaxed_modes, within the limits, high above the world; two QPs an angle, where
-        the drones' placement is not tried): worked out at the first sample that needs them."""
+        """The angles at which the drones can hold the object in the air (feasibility.held_angles),
+        worked out at the first sample that needs them, within the time limit."""
         if self._hang is None:
-            top = max([float(np.max(s.vertices[:, 1])) for s in self.sc.environment] + [self.sc.bounds["y"][1]])
-            high = top + 2.0 * self.mech.bodies.obj_reach + max(d.cable_length for d in self.sc.drones) + 1.0
-            x = 0.5 * sum(self.sc.bounds["x"])
-            com = self.sc.obj.com  # and the angles each hook alone holds it at: the centre of mass under it
-            angles = [-math.pi + (k + 0.5) * 2.0 * math.pi / HANG_ANGLES for k in range(HANG_ANGLES)] + \
-                [se2.wrap(-math.pi / 2 - math.atan2(com[1] - d.attachment[1], com[0] - d.attachment[0]))
-                 for d in self.sc.drones]
-            self._hang = []
-            for a in dict.fromkeys(angles):  # hooks side by side hold it at one angle
-                if self.out_of_time():  # hundreds of drones: the search ends anyway
-                    break
-                st = self.mech.state([x, high, a])
-                modes = self.mech.relaxed_modes(st)
-                if modes is not None and self.mech.solve_forces_within_limits(st, modes) is not None:
-                    self._hang.append(a)
+            self._hang = held_angles(self.mech, self.out_of_time)
         return self._hang
 
     def expand(self, q_rand, deadline) -> List[int]:
