@@ -202,6 +202,27 @@ def test_halfplanes_agree_with_point_in_polygon():
             assert h.contains(p[0], p[1], tol) == sc_mod.point_in_polygon(p, poly, tol)
 
 
+def test_halfplanes_distance_is_euclidean_also_past_a_corner():
+    """HalfPlanes.distance: 0 inside, the distance to the nearest edge outside (checked against a
+    dense sampling of the boundary); past a corner it is the distance to the corner, where the
+    tolerance of contains reaches further (the offset polygon's sharp corner); ShapeIndex.within
+    uses it."""
+    from uav_manip_planner.bodies import shape_index
+    rng = np.random.default_rng(1)
+    poly = load_scenario("square_over_hill", "1").environment[1].vertices
+    h = sc_mod.HalfPlanes(poly)
+    ts = np.linspace(0.0, 1.0, 2001)[:, None]
+    boundary = np.vstack([a + ts * (b - a) for a, b in zip(poly, np.roll(poly, -1, axis=0))])
+    for p in rng.uniform([2.0, -0.5], [4.5, 1.5], size=(300, 2)):
+        want = 0.0 if sc_mod.point_in_polygon(p, poly) else float(np.min(np.hypot(*(boundary - p).T)))
+        assert abs(h.distance(p[0], p[1]) - want) < 2e-3
+    square = sc_mod.HalfPlanes(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]))
+    assert square.contains(1.007, 1.007, 0.008) and square.distance(1.007, 1.007) == pytest.approx(0.007 * 2 ** 0.5)
+    index = shape_index([np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])])
+    assert not index.within(1.007, 1.007, 0.008) and index.within(1.005, 1.005, 0.008)
+    assert index.within(0.5, 1.006, 0.008) and not index.within(0.5, 1.009, 0.008)
+
+
 def test_a_scenario_anywhere_uses_the_package_library_and_its_own(tmp_path):
     """A file outside scenarios/ names the package's environments, objects and drone models; a
     library.yaml beside it adds entries and overrides the package's by name."""

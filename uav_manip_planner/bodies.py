@@ -118,6 +118,13 @@ class ShapeIndex:
         return False
 
 
+    def within(self, x: float, y: float, tol: float) -> bool:
+        """Some polygon is within the (Euclidean) distance tol of (x, y), or contains it."""
+        planes = self.planes
+        found = range(len(planes)) if len(planes) <= _FEW else self._candidates(x - tol, y - tol, x + tol, y + tol)
+        return any(planes[i].contains(x, y, tol) and planes[i].distance(x, y) <= tol for i in found)
+
+
 def segment_inside(h: HalfPlanes, a, b, clearance: float = CABLE_CLEARANCE) -> bool:
     """Whether the segment a-b runs through the polygon shrunk by ``clearance`` (Cyrus-Beck clipping
     against its inward half-planes): more than touching it."""

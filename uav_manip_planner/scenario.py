@@ -649,6 +649,7 @@ class HalfPlanes:
             self.planes.append((float(a), float(b), float(a * x0 + b * y0)))
         self.lo = (float(poly[:, 0].min()), float(poly[:, 1].min()))
         self.hi = (float(poly[:, 0].max()), float(poly[:, 1].max()))
+        self.vertices = [(float(x), float(y)) for x, y in poly]
 
     def contains(self, x: float, y: float, tol: float = 0.0) -> bool:
         """Inside, or within tol of the polygon (the same test as point_in_polygon)."""
@@ -659,6 +660,20 @@ class HalfPlanes:
     def depth(self, x: float, y: float) -> float:
         """How deep the point is inside the polygon (to its nearest face), 0 outside."""
         return max(0.0, min(a * x + b * y - c for a, b, c in self.planes))
+
+    def distance(self, x: float, y: float) -> float:
+        """The distance from the point to the polygon (its nearest edge; 0 inside): Euclidean, also past
+        a corner, where :meth:`contains`'s tolerance reaches further."""
+        if all(a * x + b * y >= c for a, b, c in self.planes):
+            return 0.0
+        best = math.inf
+        vs = self.vertices
+        for (x0, y0), (x1, y1) in zip(vs, vs[1:] + vs[:1]):
+            ex, ey = x1 - x0, y1 - y0
+            t = min(1.0, max(0.0, ((x - x0) * ex + (y - y0) * ey) / (ex * ex + ey * ey)))
+            dx, dy = x0 + t * ex - x, y0 + t * ey - y
+            best = min(best, dx * dx + dy * dy)
+        return math.sqrt(best)
 
 
 def _entry(data: dict, lib: dict, key: str, section: str, path: str, lib_path: str):

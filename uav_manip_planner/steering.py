@@ -59,6 +59,10 @@ from .planner import Node
 _MERGE_TWIST = 1e-7
 _SAME_CONTACT = 0.02
 _TOUCH = 1e-5
+_SUPPORT_GAP = 0.005
+"""m: how far a contact a step keeps may be from what supports it, at the step's probes and at the
+checker's poses of it: the detector's margin (check.CONTACT_GAP, 1 cm, is the checker's). Measured
+with 7 and 9 mm too (docs/decisions.md, "A contact lost inside a step ends the step")."""
 _GRAZE = 2e-4
 """m: how deep a step may overlap, between its probes, a shape it does not start on (its contact tolerance,
 max_penetration, is for the shapes it touches): a graze the probes missed is no contact of the plan."""
@@ -414,7 +418,8 @@ class Steering:
         to then stays within max_penetration, at the probes and at the poses the checker tests of
         the edge that ends there: SWEEP_STEPS equal parts of it, check.SUBSTEPS; at those poses a
         shape the motion does not start on within _GRAZE: a corner grazed between two probes is a
-        contact no waypoint has, and flown, the object catches on it). The contact set
+        contact no waypoint has, and flown, the object catches on it; and the kept contacts
+        supported there too). The contact set
         changes where a new environment contact touches, or where one of st's contacts that
         ``env_modes`` keep (not separate) loses its support (:meth:`_supported`): a box dragged
         over a block's edge loses it there, not at the step's end."""
@@ -435,9 +440,12 @@ class Steering:
                 touched = set(depths(st.q))
             pen = self.sc.max_penetration
             for i in range(1, SWEEP_STEPS):
-                for idx, d in depths(se2.integrate(st.q, v, end * i / SWEEP_STEPS)).items():
+                q = se2.integrate(st.q, v, end * i / SWEEP_STEPS)
+                for idx, d in depths(q).items():
                     if d > (pen if idx in touched else _GRAZE):
                         return False
+                if not all(self._supported(c, st.q, q) for c in keep):
+                    return False
             return True
         k = max(1, int(math.ceil(self.twist_norm(v) * dt_max / self.opt.collision_substep)))
         lo = 0.0
@@ -457,17 +465,16 @@ class Steering:
     def _supported(self, c, q0, q) -> bool:
         """Whether contact c of the pose q0 is still there at pose q: its point of the object is on an
         environment shape (a corner sliding on a table), or its point in the world at q0 is on the
-        object (a block's corner under the object's face), within the detector's margin: the
-        checker's test of an edge's inner poses (check._check_support), within half its gap."""
-        tol = self.mech.detector.margin
+        object (a block's corner under the object's face), within _SUPPORT_GAP (Euclidean, also past
+        a corner): the checker's test of an edge's inner poses (check._check_support), stricter."""
         bodies = self.mech.bodies
         px, py = float(c.point[0]), float(c.point[1])
         cs, sn = math.cos(q[2]), math.sin(q[2])
-        if bodies.env.contains(q[0] + cs * px - sn * py, q[1] + sn * px + cs * py, tol):
+        if bodies.env.within(q[0] + cs * px - sn * py, q[1] + sn * px + cs * py, _SUPPORT_GAP):
             return True
         c0, s0 = math.cos(q0[2]), math.sin(q0[2])
         dx, dy = q0[0] + c0 * px - s0 * py - q[0], q0[1] + s0 * px + c0 * py - q[1]
-        return bodies.obj.contains(cs * dx + sn * dy, -sn * dx + cs * dy, tol)
+        return bodies.obj.within(cs * dx + sn * dy, -sn * dx + cs * dy, _SUPPORT_GAP)
 
     def _meets_on_corners(self, old: PoseState, new: PoseState) -> bool:
         """Whether a contact the new state has and the old one does not puts a corner of the object
