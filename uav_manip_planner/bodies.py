@@ -117,7 +117,6 @@ class ShapeIndex:
                 return True
         return False
 
-
     def within(self, x: float, y: float, tol: float) -> bool:
         """Some polygon is within the (Euclidean) distance tol of (x, y), or contains it."""
         planes = self.planes

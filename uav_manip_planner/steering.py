@@ -8,7 +8,8 @@ Mixed into manifold_planner.ManifoldRRT: the methods use its tree (``nodes``, ``
   re-aiming at the sample after every step, until the velocity problem gives
   v_o = 0 (the projection of the sample onto the mode's manifold is reached),
   the contact set changes (a contact appears, or a non-separating one is
-  lost: also inside a step, where a slide runs off the end of its surface), a limit is hit (forces, drones, overlap, drone jump), the sample is
+  lost: also inside a step, where a slide runs off the end of its surface),
+  a limit is hit (forces, drones, overlap, drone jump), the sample is
   reached, or ``max_extension`` (towards the goal: ``goal_extension``) has
   been travelled. Every step adds a node
   (waypoints ``step`` apart in the metric (3.9), ``translation_step`` apart
@@ -419,10 +420,10 @@ class Steering:
         the edge that ends there: SWEEP_STEPS equal parts of it, check.SUBSTEPS; at those poses a
         shape the motion does not start on within _GRAZE: a corner grazed between two probes is a
         contact no waypoint has, and flown, the object catches on it; and the kept contacts
-        supported there too). The contact set
-        changes where a new environment contact touches, or where one of st's contacts that
-        ``env_modes`` keep (not separate) loses its support (:meth:`_supported`): a box dragged
-        over a block's edge loses it there, not at the step's end."""
+        supported there too). The contact set changes where a new environment contact touches,
+        or where one of st's contacts that ``env_modes`` keep (not separate) loses its support
+        (:meth:`_supported`): a box dragged over a block's edge loses it there, not at the step's
+        end."""
         keep = [] if env_modes is None else [c for c, m in zip(st.env, env_modes) if m != "separate"]
 
         def probe(t: float):
@@ -507,8 +508,9 @@ class Steering:
         if not _contacts_follow(st, node.modes, q, self.sc.max_penetration):
             return []  # a contact the motion keeps has left its surface on the way (slid off its end)
         landed = self.check_validity(q)
-        if landed is None or self._meets_on_corners(st, landed) or self.mech.end_hold(landed, node.modes, node.drones.positions,
-                                                parent.pose, self.opt.max_drone_jump) is None:
+        if landed is None or self._meets_on_corners(st, landed) or \
+                self.mech.end_hold(landed, node.modes, node.drones.positions, parent.pose,
+                                   self.opt.max_drone_jump) is None:
             return []
         length = self.twist_norm(v) * dt
         idx = self.add_node(Node(q, node.parent, node.modes, node.drones, node.forces,
