@@ -196,9 +196,9 @@ def test_a_box_sliding_past_the_tables_corner_is_no_unplanned_contact():
     corner = np.array([1.0, 0.6])
     wps = doc["waypoints"]
 
-    def at_corner(w):  # the body point of the waypoint's contact at the table's corner, or None
-        for c in w["contacts"]:
-            if c["type"] == "environment" and np.linalg.norm(np.subtract(c["point"], corner)) < 1e-3:
+    def at_corner(w):  # the body point of the waypoint's contact at the table's corner (the detector's
+        for c in w["contacts"]:  # point of it, within the checker's contact gap), or None
+            if c["type"] == "environment" and np.linalg.norm(np.subtract(c["point"], corner)) < check.CONTACT_GAP:
                 q = w["object_pose"]
                 return np.round(se2.rotation(q[2]).T @ (corner - np.asarray(q[:2])), 3)
         return None
