@@ -252,12 +252,18 @@ def test_goals_sent_back_to_back_are_planned_in_the_order_sent(planner, client, 
     handles = [_wait(f, 20.0) for f in sends]
     assert all(h.accepted for h in handles)
     results = [_wait(h.get_result_async(), 60.0).result for h in handles]
-    planned = []
-    for st in list(statuses):
-        values = {kv.key: kv.value for kv in st.values}
-        if values.get("state") == "planning" and st.message.endswith(": planning"):
-            planned += [s for s in seeds if f" seed={s} " in values["request"] + " "]
-    assert planned == seeds, [st.message for st in statuses]
+
+    def planned():  # the seeds in the order their "planning" statuses came (a topic apart from the results)
+        out = []
+        for st in list(statuses):
+            values = {kv.key: kv.value for kv in st.values}
+            if values.get("state") == "planning" and st.message.endswith(": planning"):
+                out += [s for s in seeds if f" seed={s} " in values["request"] + " "]
+        return out
+    end = time.monotonic() + 10.0
+    while len(planned()) < len(seeds) and time.monotonic() < end:
+        time.sleep(0.01)
+    assert planned() == seeds, [st.message for st in statuses]
     for s, res in zip(seeds, results):
         ref = api.plan(SCENARIO, VARIANT, seed=s, time_limit=60.0)
         assert res.error_code == (Action.Result.SUCCESS if ref.success else Action.Result.NO_PLAN), res.message
