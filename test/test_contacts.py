@@ -176,9 +176,8 @@ def test_a_corner_short_of_a_table_is_not_held_up_by_it(short):
 
 
 def test_the_depth_alone_is_the_detections_depth():
-    """ContactDetector.depth gives detect's max_depth without its contacts, and shape_depths (the
-    planner's tests between its probes) the same shape by shape: on poses resting, sunk, turned and
-    in the air."""
+    """ContactDetector.shape_depths (the planner's tests between its probes) gives detect's max_depth,
+    shape by shape, without its contacts: on poses resting, sunk, turned and in the air."""
     sc = load_scenario("terrain_crossing", "free")
     det, fresh = ContactDetector(sc), ContactDetector(sc)
     rng = np.random.default_rng(5)
@@ -187,9 +186,7 @@ def test_the_depth_alone_is_the_detections_depth():
         x, th = rng.uniform(-1.0, 9.0), rng.uniform(-math.pi, math.pi)
         rest = det.rest_height(x, th)
         q = [x, (rest if rest is not None else 1.0) + rng.choice([0.0, -0.003, -0.02, -0.2, 0.05]), th]
-        d = fresh.depth(q)  # before any detection of the pose: computed, not remembered
+        d = max([0.0] + list(fresh.shape_depths(q).values()))  # before any detection of the pose
         assert d == det.detect(q).max_depth
-        per_shape = fresh.shape_depths(q)  # each shape's deepest overlap; the deepest of them is the depth
-        assert max([0.0] + list(per_shape.values())) == d
         deep += d > 0.01
     assert deep > 50

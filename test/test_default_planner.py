@@ -307,7 +307,7 @@ def test_a_motion_is_tested_at_the_poses_the_checker_tests():
     assert rrt._scan(st, v_o, dt) == (None, False)
     det.detect, det.shape_depths = real, real_depths
     for q in ([0.5, 0.5, 0.0], [0.6, 0.49, 0.1], [0.6, 0.2, 0.0]):
-        assert max([0.0] + list(det.shape_depths(q).values())) == det.depth(q) == real(q).max_depth
+        assert max([0.0] + list(det.shape_depths(q).values())) == real(q).max_depth
 
 
 def test_extension_stops_before_its_cost_bound():

@@ -86,8 +86,9 @@ def _pose(value, field: str) -> np.ndarray:
     q = np.array(items, dtype=float)
     if not np.all(np.isfinite(q)):
         raise InputError(f"{field}: {q.tolist()!r}: must be finite")
-    if angle_problem(q[2]):
-        raise InputError(f"{field}: {q.tolist()!r}: {angle_problem(q[2])}")
+    problem = angle_problem(q[2])
+    if problem:
+        raise InputError(f"{field}: {q.tolist()!r}: {problem}")
     q[2] = (q[2] + math.pi) % (2 * math.pi) - math.pi
     return q
 

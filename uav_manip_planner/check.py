@@ -267,6 +267,11 @@ def _check_bodies(tag: str, w: dict, drones: list, env: List[_Convex], env_names
     return errs
 
 
+def _shapes_within(p, env: List[_Convex], boxes: _Boxes, tol: float) -> List[int]:
+    """The environment shapes whose outline is within tol of point p (inside or outside)."""
+    return [i for i in boxes.near(np.asarray(p, float)[None], tol) if abs(_disc_distance(p, env[i])) <= tol]
+
+
 def _check_contacts_on_shapes(tag: str, w: dict, env: List[_Convex], boxes: _Boxes, max_pen: float) -> List[str]:
     """Every environment contact of the waypoint is on an environment shape, where its normal says: the
     line through its point along its normal, within max_penetration (or CONTACT_GAP) either side,
@@ -284,7 +289,7 @@ def _check_contacts_on_shapes(tag: str, w: dict, env: List[_Convex], boxes: _Box
         a, b = p + tol * n, p - tol * n
         near = boxes.near(np.array([a, b]), GEOM_TOL)
         if not any(_segment_distance(a, b, env[i]) <= GEOM_TOL for i in near):
-            on = any(abs(_disc_distance(p, env[i])) <= tol + GEOM_TOL for i in boxes.near(p[None], tol))
+            on = bool(_shapes_within(p, env, boxes, tol + GEOM_TOL))
             errs.append(f"{tag}: {c['mode']} contact at {np.round(p, 6).tolist()} is on no environment shape "
                         + (f"along its normal {np.round(n, 6).tolist()} (a shape is within {tol} m of it, not "
                            f"under it)" if on else f"(none within {tol} m of it)"))
@@ -309,7 +314,7 @@ def _check_support(tag: str, w: dict, q: np.ndarray, q1: np.ndarray, obj_polys: 
         for i in range(1, SUBSTEPS):
             qi = _interp(q, q1, i / SUBSTEPS)
             pw = qi[:2] + _rot(qi[2]) @ body
-            if any(abs(_disc_distance(pw, env[e])) <= CONTACT_GAP for e in boxes.near(pw[None], CONTACT_GAP)):
+            if _shapes_within(pw, env, boxes, CONTACT_GAP):
                 continue
             if any(abs(_disc_distance(p, _Convex(_poly_world(poly, qi)))) <= CONTACT_GAP for poly in obj_polys):
                 continue
@@ -326,8 +331,7 @@ def _touched(a: dict, b: dict, env: List[_Convex], boxes: _Boxes) -> set:
     for w in (a, b):
         for c in w["contacts"]:
             if c["type"] == "environment":
-                p = np.asarray(c["point"], float)
-                out.update(i for i in boxes.near(p[None], CONTACT_GAP) if abs(_disc_distance(p, env[i])) <= CONTACT_GAP)
+                out.update(_shapes_within(c["point"], env, boxes, CONTACT_GAP))
     return out
 
 

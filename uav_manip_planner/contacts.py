@@ -185,22 +185,12 @@ class ContactDetector:
             ct.normal = np.array([c * nx + s * ny, -s * nx + c * ny])
         return ContactSet(found, max_depth)
 
-    def depth(self, q) -> float:
-        """The deepest overlap at pose q, as :meth:`detect`'s ``max_depth``, without building its
-        contacts (the planner's test of a motion between its probes, steering.Steering._scan)."""
-        x, y, th = float(q[0]), float(q[1]), float(q[2])
-        if (x, y, th) in self._memo:
-            return self._memo.get((x, y, th)).max_depth
-        _cp.cpBodySetPosition(self._body_c, (x, y))
-        _cp.cpBodySetAngle(self._body_c, th)
-        return max([0.0] + [d for k in range(len(self.shapes)) for idx, cps in self._collisions(k)
-                            for d, _ in self._depths(k, idx, cps, x, y, th)])
-
     def shape_depths(self, q) -> dict:
         """The deepest overlap at pose q with each environment shape within the contact margin of the
-        object, by shape index (negative: apart by that much less the margin): what :meth:`depth`
-        takes the largest of, shape by shape (steering.Steering._scan: a shape the motion does
-        not start on may not be overlapped between its probes)."""
+        object, by shape index (negative: apart by that much less the margin), without building
+        contacts: :meth:`detect`'s ``max_depth`` is the largest of them (and 0), shape by shape
+        (steering.Steering._scan: a shape the motion does not start on may not be overlapped between
+        its probes)."""
         x, y, th = float(q[0]), float(q[1]), float(q[2])
         _cp.cpBodySetPosition(self._body_c, (x, y))
         _cp.cpBodySetAngle(self._body_c, th)

@@ -664,7 +664,7 @@ class HalfPlanes:
     def distance(self, x: float, y: float) -> float:
         """The distance from the point to the polygon (its nearest edge; 0 inside): Euclidean, also past
         a corner, where :meth:`contains`'s tolerance reaches further."""
-        if all(a * x + b * y >= c for a, b, c in self.planes):
+        if self.contains(x, y):
             return 0.0
         best = math.inf
         vs = self.vertices
@@ -934,8 +934,9 @@ def _build(data: dict, lib: dict, path: str, lib_path: str, variant: str) -> Sce
     start = _vector(_get(v, "start", list, path, w), 3, path, w + "start")
     goal = _vector(_get(v, "goal", list, path, w), 3, path, w + "goal")
     for label, q in (("start", start), ("goal", goal)):
-        if angle_problem(q[2]):
-            raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: {angle_problem(q[2])}")
+        problem = angle_problem(q[2])
+        if problem:
+            raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: {problem}")
         if not (bounds["x"][0] <= q[0] <= bounds["x"][1] and bounds["y"][0] <= q[1] <= bounds["y"][1]):
             raise ScenarioError(f"{path}: {w}{label}: {q.tolist()!r}: outside the bounds "
                                   f"(x in {list(bounds['x'])}, y in {list(bounds['y'])})")

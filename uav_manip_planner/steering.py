@@ -432,13 +432,9 @@ class Steering:
             changed = _touches_new(st, q, cs) or any(not self._supported(c, st.q, q) for c in keep)
             return changed, cs.max_depth
 
-        touched = None  # the shapes within the contact margin at st
-
         def swept(end: float) -> bool:  # the checker's poses of the edge from st.q to the pose at end
-            nonlocal touched
             depths = self.mech.detector.shape_depths
-            if touched is None:
-                touched = set(depths(st.q))
+            touched = set(depths(st.q))  # the shapes within the contact margin at st
             pen = self.sc.max_penetration
             for i in range(1, SWEEP_STEPS):
                 q = se2.integrate(st.q, v, end * i / SWEEP_STEPS)
